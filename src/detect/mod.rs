@@ -1,0 +1,4 @@
+//! Detectors that turn integrated samples into named phenomena.
+
+pub mod period;
+pub mod regime;

@@ -1,0 +1,75 @@
+//! The library's error type: bad input, named so the user knows what to fix.
+//!
+//! A case that diverges or does not settle is *data* (a row with a status),
+//! never an error; errors are for input that cannot be run at all and for
+//! failures to write results.
+
+use std::path::PathBuf;
+
+/// Everything that stops gearscan before or while it writes results.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A parameter name that the model does not have.
+    #[error("unknown parameter `{name}`{hint}")]
+    UnknownParameter { name: String, hint: String },
+    /// A value outside what the model or the integrator accepts.
+    #[error("invalid value for `{name}`: {value} ({why})")]
+    InvalidValue { name: String, value: String, why: String },
+    /// Text that does not parse as what it should be.
+    #[error("cannot parse `{name}` from `{text}`: {why}")]
+    Parse { name: String, text: String, why: String },
+    /// A preset name that does not exist.
+    #[error("unknown preset `{name}` (known: {known})")]
+    UnknownPreset { name: String, known: String },
+    /// An output directory that gearscan must not write into.
+    #[error("output directory {path} {why}")]
+    OutputDir { path: PathBuf, why: String },
+    /// A scenario file that cannot be read or understood.
+    #[error("scenario {path}: {why}")]
+    Scenario { path: PathBuf, why: String },
+    /// The work asked for is too large to be meant.
+    #[error("{what} is {size}, above the limit of {limit}; pass --force if you mean it")]
+    TooLarge { what: String, size: usize, limit: usize },
+    /// Writing a result failed.
+    #[error("writing {path}: {why}")]
+    Write { path: PathBuf, why: String },
+}
+
+/// The library's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// The closest name in `known` to `name`, as a hint for a typo.
+pub fn nearest<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> String {
+    let best = known
+        .into_iter()
+        .map(|k| (edit_distance(name, k), k))
+        .min_by_key(|(d, _)| *d);
+    match best {
+        Some((d, k)) if d <= 3.max(name.len() / 3) => format!(" (did you mean `{k}`?)"),
+        _ => String::new(),
+    }
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn nearest_names_a_typo() {
+        assert_eq!(super::nearest("k_a", ["k_a1", "xi"]), " (did you mean `k_a1`?)");
+        assert_eq!(super::nearest("zzzzzzzz", ["xi"]), "");
+    }
+}

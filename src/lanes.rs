@@ -1,0 +1,322 @@
+//! Lane-generic real numbers: the only module that names `wide`.
+//!
+//! The model and the integrator are written once over [`Real`] and
+//! instantiated for plain `f64` (one lane: the test oracle and the path for odd
+//! cases) and for a `wide` vector ([`Wide`]: `f64x8` where AVX-512 is enabled
+//! at compile time, `f64x4` otherwise). Branches become masks: comparisons
+//! return a [`Real::Mask`] and [`Real::select`] picks per lane.
+//!
+//! `mul_add` is fused exactly when the target has FMA, for the scalar type as
+//! for the vectors, so the two paths round alike where they can; `sin_cos`,
+//! `ln` and `exp` are `std`'s for `f64` and `wide`'s polynomials for vectors,
+//! so the scalar path is an independent oracle within a stated tolerance.
+
+use std::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Sub, SubAssign};
+
+/// A per-lane boolean: the result of a lane-wise comparison.
+pub trait Mask: Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
+    /// True when at least one lane is set.
+    fn any(self) -> bool;
+    /// Bit `i` set when lane `i` is set.
+    fn bits(self) -> u32;
+}
+
+/// The operations the integrator and the models need, lane by lane.
+pub trait Real:
+    Copy
+    + Send
+    + Sync
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign
+    + 'static
+{
+    /// Lane-wise boolean.
+    type Mask: Mask;
+    /// Number of lanes.
+    const LANES: usize;
+
+    /// All lanes equal to `v`.
+    fn splat(v: f64) -> Self;
+    /// Value of lane `i`.
+    fn lane(self, i: usize) -> f64;
+    /// A copy with lane `i` replaced by `v`.
+    fn with_lane(self, i: usize, v: f64) -> Self;
+    /// Build from a per-lane function.
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
+    /// `self * a + b`, fused where the target has FMA.
+    fn mul_add(self, a: Self, b: Self) -> Self;
+    fn abs(self) -> Self;
+    fn min(self, o: Self) -> Self;
+    fn max(self, o: Self) -> Self;
+    fn sqrt(self) -> Self;
+    fn ln(self) -> Self;
+    fn exp(self) -> Self;
+    /// `(sin, cos)`; reduce the argument to one period before calling.
+    fn sin_cos(self) -> (Self, Self);
+    fn gt(self, o: Self) -> Self::Mask;
+    fn ge(self, o: Self) -> Self::Mask;
+    fn lt(self, o: Self) -> Self::Mask;
+    fn le(self, o: Self) -> Self::Mask;
+    /// Finite (neither infinite nor NaN) lanes.
+    fn finite(self) -> Self::Mask;
+    /// Per lane: `m ? a : b`.
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    /// A mask with lane `i` set to `v` and the others from `m`.
+    fn mask_with(m: Self::Mask, i: usize, v: bool) -> Self::Mask {
+        let one = Self::select(m, Self::splat(1.0), Self::splat(0.0));
+        Self::splat(0.5).lt(one.with_lane(i, if v { 1.0 } else { 0.0 }))
+    }
+    /// All lanes false.
+    fn none() -> Self::Mask {
+        Self::splat(1.0).lt(Self::splat(0.0))
+    }
+}
+
+impl Mask for bool {
+    #[inline(always)]
+    fn any(self) -> bool {
+        self
+    }
+    #[inline(always)]
+    fn bits(self) -> u32 {
+        self as u32
+    }
+}
+
+impl Real for f64 {
+    type Mask = bool;
+    const LANES: usize = 1;
+
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn lane(self, _i: usize) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn with_lane(self, _i: usize, v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
+        f(0)
+    }
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        #[cfg(target_feature = "fma")]
+        {
+            f64::mul_add(self, a, b)
+        }
+        #[cfg(not(target_feature = "fma"))]
+        {
+            self * a + b
+        }
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        f64::min(self, o)
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        f64::max(self, o)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn ln(self) -> Self {
+        f64::ln(self)
+    }
+    #[inline(always)]
+    fn exp(self) -> Self {
+        f64::exp(self)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        f64::sin_cos(self)
+    }
+    #[inline(always)]
+    fn gt(self, o: Self) -> bool {
+        self > o
+    }
+    #[inline(always)]
+    fn ge(self, o: Self) -> bool {
+        self >= o
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> bool {
+        self < o
+    }
+    #[inline(always)]
+    fn le(self, o: Self) -> bool {
+        self <= o
+    }
+    #[inline(always)]
+    fn finite(self) -> bool {
+        self.is_finite()
+    }
+    #[inline(always)]
+    fn select(m: bool, a: Self, b: Self) -> Self {
+        if m { a } else { b }
+    }
+}
+
+macro_rules! wide_real {
+    ($t:ident, $n:expr) => {
+        impl Mask for wide::$t {
+            #[inline(always)]
+            fn any(self) -> bool {
+                wide::$t::any(self)
+            }
+            #[inline(always)]
+            fn bits(self) -> u32 {
+                self.to_bitmask()
+            }
+        }
+
+        impl Real for wide::$t {
+            type Mask = wide::$t;
+            const LANES: usize = $n;
+
+            #[inline(always)]
+            fn splat(v: f64) -> Self {
+                wide::$t::splat(v)
+            }
+            #[inline(always)]
+            fn lane(self, i: usize) -> f64 {
+                self.to_array()[i]
+            }
+            #[inline(always)]
+            fn with_lane(self, i: usize, v: f64) -> Self {
+                let mut a = self.to_array();
+                a[i] = v;
+                wide::$t::new(a)
+            }
+            #[inline(always)]
+            fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
+                wide::$t::new(std::array::from_fn(f))
+            }
+            #[inline(always)]
+            fn mul_add(self, a: Self, b: Self) -> Self {
+                wide::$t::mul_add(self, a, b)
+            }
+            #[inline(always)]
+            fn abs(self) -> Self {
+                wide::$t::abs(self)
+            }
+            #[inline(always)]
+            fn min(self, o: Self) -> Self {
+                wide::$t::min(self, o)
+            }
+            #[inline(always)]
+            fn max(self, o: Self) -> Self {
+                wide::$t::max(self, o)
+            }
+            #[inline(always)]
+            fn sqrt(self) -> Self {
+                wide::$t::sqrt(self)
+            }
+            #[inline(always)]
+            fn ln(self) -> Self {
+                wide::$t::ln(self)
+            }
+            #[inline(always)]
+            fn exp(self) -> Self {
+                wide::$t::exp(self)
+            }
+            #[inline(always)]
+            fn sin_cos(self) -> (Self, Self) {
+                wide::$t::sin_cos(self)
+            }
+            #[inline(always)]
+            fn gt(self, o: Self) -> Self {
+                self.simd_gt(o)
+            }
+            #[inline(always)]
+            fn ge(self, o: Self) -> Self {
+                self.simd_ge(o)
+            }
+            #[inline(always)]
+            fn lt(self, o: Self) -> Self {
+                self.simd_lt(o)
+            }
+            #[inline(always)]
+            fn le(self, o: Self) -> Self {
+                self.simd_le(o)
+            }
+            #[inline(always)]
+            fn finite(self) -> Self {
+                self.is_finite()
+            }
+            #[inline(always)]
+            fn select(m: Self, a: Self, b: Self) -> Self {
+                m.select(a, b)
+            }
+        }
+    };
+}
+
+wide_real!(f64x4, 4);
+wide_real!(f64x8, 8);
+
+/// The lane type of this build: eight lanes where AVX-512 is enabled at
+/// compile time, four otherwise.
+#[cfg(target_feature = "avx512f")]
+pub type Wide = wide::f64x8;
+/// The lane type of this build: eight lanes where AVX-512 is enabled at
+/// compile time, four otherwise.
+#[cfg(not(target_feature = "avx512f"))]
+pub type Wide = wide::f64x4;
+
+/// Lane count of [`Wide`], for reports and file metadata.
+pub const WIDTH: usize = <Wide as Real>::LANES;
+
+/// The narrower vector, so tests can check that results do not depend on width.
+pub type Wide4 = wide::f64x4;
+/// The wider vector (two `f64x4` halves without AVX-512).
+pub type Wide8 = wide::f64x8;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn check<R: Real>() {
+        let xs = R::from_fn(|i| -3.0 + 0.7 * i as f64);
+        for i in 0..R::LANES {
+            let x = xs.lane(i);
+            let (s, c) = xs.sin_cos();
+            assert!((s.lane(i) - x.sin()).abs() < 1e-15);
+            assert!((c.lane(i) - x.cos()).abs() < 1e-15);
+            assert!((xs.abs().exp().ln().lane(i) - x.abs()).abs() < 1e-14);
+            let m = xs.gt(R::splat(0.0));
+            assert_eq!(m.bits() >> i & 1 == 1, x > 0.0);
+            let sel = R::select(m, R::splat(1.0), R::splat(2.0));
+            assert_eq!(sel.lane(i), if x > 0.0 { 1.0 } else { 2.0 });
+            let m2 = R::mask_with(R::none(), i, true);
+            assert_eq!(m2.bits(), 1 << i);
+        }
+        assert!(!R::none().any());
+        let bad = R::splat(1.0).with_lane(0, f64::NAN);
+        assert_eq!((!bad.finite()).bits(), 1);
+    }
+
+    #[test]
+    fn lane_ops_match_scalar() {
+        check::<f64>();
+        check::<Wide4>();
+        check::<Wide8>();
+    }
+}

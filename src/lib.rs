@@ -1,0 +1,36 @@
+//! gearscan: parameter scans of nonlinear gear dynamics at SIMD speed.
+//!
+//! The gear-pair model of `MODEL.md` ([`model`]) is integrated by a
+//! lane-batched Runge–Kutta engine ([`integrator`], [`run`]) written once over
+//! a lane-generic real type ([`lanes`]): many cases advance side by side in
+//! SIMD lanes, each with its own adaptive step, spread over all cores.
+//! Each case reports its steady state ([`record::CaseRecord`]): time averages
+//! integrated with the solution, extremes located on the dense output, impact
+//! regime, strobe samples, period, Lyapunov exponents and a class.
+//!
+//! Data flow: [`scenario::Scenario`] (validated input) → [`plan`] (chains of
+//! cases) → [`run`] (lane batches over rayon) → [`record::CaseRecord`] rows →
+//! [`output`] (Parquet).
+//!
+//! ```
+//! use gearscan::model::{Form, Gear, Params, Ste};
+//! use gearscan::run::{collect, Chain, Settings};
+//!
+//! let p = Params { omega: 0.55, ..Params::paper() };
+//! let model = Gear::new(Form::Relative, Ste::Sine, [&p]);
+//! let chains = [Chain { id: 0, points: vec![p], start: None }];
+//! let rows = collect::<gearscan::lanes::Wide, _>(&model, &Settings::default(), &chains, 1);
+//! assert_eq!(rows[0].period, 1);
+//! assert_eq!(rows[0].regime.as_str(), "single_sided");
+//! ```
+#![forbid(unsafe_code)]
+
+pub mod detect;
+pub mod error;
+pub mod integrator;
+pub mod lanes;
+pub mod model;
+pub mod observe;
+pub mod oscillator;
+pub mod record;
+pub mod run;
