@@ -28,9 +28,14 @@
 pub mod detect;
 pub mod error;
 pub mod integrator;
+pub mod job;
 pub mod lanes;
 pub mod model;
 pub mod observe;
 pub mod oscillator;
+pub mod output;
+pub mod plan;
 pub mod record;
 pub mod run;
+pub mod scenario;
+pub mod zoo;

@@ -1,1 +1,47 @@
-fn main() {}
+//! The `gearscan` command: parse → validate → plan → run → write → report.
+
+mod cli;
+mod report;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use cli::{Cli, Command};
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(exit_code(&e))
+        }
+    }
+}
+
+fn run() -> anyhow::Result<()> {
+    match Cli::parse().command {
+        Command::Point(a) => {
+            let s = a.scenario()?;
+            let r = gearscan::job::point(&s);
+            report::point(&s, &r, a.json)
+        }
+        Command::Grid(a) => {
+            let s = a.scenario()?;
+            let out = a.out.clone().unwrap_or_else(|| report::default_out("grid"));
+            eprintln!("gearscan grid: {} cases → {}", s.cases(), out.display());
+            let summary = gearscan::job::grid(&s, &out, a.case.threads)?;
+            report::summary("grid", &summary, &out);
+            Ok(())
+        }
+    }
+}
+
+/// 2 for input the user must change (flags, values, output directory), 1 for
+/// failures while running or writing.
+fn exit_code(e: &anyhow::Error) -> u8 {
+    use gearscan::error::Error;
+    match e.downcast_ref::<Error>() {
+        Some(Error::Write { .. }) | None => 1,
+        Some(_) => 2,
+    }
+}
