@@ -7,7 +7,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use gearscan::error::{Error, Result};
 use gearscan::model::{Form, Params, Ste};
 use gearscan::run::{Method, Periods};
-use gearscan::scenario::{Axis, Range, Scenario};
+use gearscan::scenario::{Axis, Direction, Range, Scenario, Sweep};
 
 /// Parameter scans of nonlinear gear dynamics at SIMD speed.
 #[derive(Parser, Debug)]
@@ -23,6 +23,12 @@ pub enum Command {
     Point(PointArgs),
     /// Independent cases on a grid of up to three axes, written as Parquet.
     Grid(GridArgs),
+    /// Up- and down-sweeps in ω: jumps and coexistence windows.
+    Sweep(SweepArgs),
+    /// The main job: a 2-D map of sweeps from a scenario file or preset.
+    Scan(ScanArgs),
+    /// List the built-in scenario presets, or print one as an editable TOML file.
+    Presets(PresetsArgs),
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -42,15 +48,16 @@ pub enum OnOff {
 /// Model and integration flags shared by every command.
 #[derive(Args, Debug, Clone)]
 pub struct CaseArgs {
-    /// Parameter preset: paper (MODEL.md's defaults) or paper-light (f_p = 0.171).
-    #[arg(long, default_value = "paper")]
-    pub preset: String,
-    /// Equation of motion.
-    #[arg(long, default_value = "relative", value_parser = ["relative", "absolute"])]
-    pub form: String,
-    /// Static transmission error shape.
-    #[arg(long, default_value = "sine", value_parser = ["sine", "parabolic"])]
-    pub ste: String,
+    /// Scenario preset the flags start from (`gearscan presets` lists them):
+    /// paper (MODEL.md's defaults), paper-light (f_p = 0.171), fig4a, … [default: paper].
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Equation of motion: relative or absolute [default: the preset's].
+    #[arg(long, value_parser = ["relative", "absolute"])]
+    pub form: Option<String>,
+    /// Static transmission error shape: sine or parabolic [default: the preset's].
+    #[arg(long, value_parser = ["sine", "parabolic"])]
+    pub ste: Option<String>,
     /// Any model parameter by its MODEL.md name, e.g. --set k_a1=0.3 (repeatable).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
@@ -60,30 +67,30 @@ pub struct CaseArgs {
     /// Initial x′ [default: 0 with --x0, else at rest].
     #[arg(long, allow_hyphen_values = true)]
     pub v0: Option<f64>,
-    /// Transient forcing periods n_T, or `auto` (clip(3000/T, 20, 300)).
-    #[arg(long, default_value = "auto")]
-    pub transient: String,
-    /// Recorded forcing periods n_S, or `auto` (clip(2000/T, 64, 100)).
-    #[arg(long, default_value = "auto")]
-    pub record: String,
-    /// Relative tolerance of the adaptive stepper.
-    #[arg(long, default_value_t = 1e-8)]
-    pub rtol: f64,
-    /// Absolute tolerance of the adaptive stepper.
-    #[arg(long, default_value_t = 1e-8)]
-    pub atol: f64,
-    /// Stepping method.
-    #[arg(long, value_enum, default_value = "dp54")]
-    pub integrator: Integrator,
-    /// RK4 steps per forcing period (even).
-    #[arg(long, default_value_t = 256)]
-    pub steps_per_period: u32,
-    /// Lyapunov exponents from the variational equation.
-    #[arg(long, value_enum, default_value = "on")]
-    pub lyapunov: OnOff,
-    /// Relative tolerance of period detection.
-    #[arg(long, default_value_t = 1e-5)]
-    pub period_tol: f64,
+    /// Transient forcing periods n_T, or `auto` (clip(3000/T, 20, 300)) [default: auto].
+    #[arg(long)]
+    pub transient: Option<String>,
+    /// Recorded forcing periods n_S, or `auto` (clip(2000/T, 64, 100)) [default: auto].
+    #[arg(long)]
+    pub record: Option<String>,
+    /// Relative tolerance of the adaptive stepper [default: 1e-8].
+    #[arg(long)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance of the adaptive stepper [default: 1e-8].
+    #[arg(long)]
+    pub atol: Option<f64>,
+    /// Stepping method [default: dp54].
+    #[arg(long, value_enum)]
+    pub integrator: Option<Integrator>,
+    /// RK4 steps per forcing period, even [default: 256].
+    #[arg(long)]
+    pub steps_per_period: Option<u32>,
+    /// Lyapunov exponents from the variational equation [default: on].
+    #[arg(long, value_enum)]
+    pub lyapunov: Option<OnOff>,
+    /// Relative tolerance of period detection [default: 1e-5].
+    #[arg(long)]
+    pub period_tol: Option<f64>,
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
@@ -152,30 +159,50 @@ fn name_value(text: &str) -> Result<(String, f64)> {
 }
 
 impl CaseArgs {
-    /// The scenario these flags describe, before axes are added.
-    pub fn scenario(&self) -> Result<Scenario> {
-        let mut s = Scenario::from_preset(&self.preset)?;
-        s.form = self.form.parse::<Form>()?;
-        s.ste = self.ste.parse::<Ste>()?;
+    /// The scenario of the preset (or `base`, e.g. a file) with these flags
+    /// applied, before axes are added.
+    pub fn scenario(&self, base: Option<Scenario>) -> Result<Scenario> {
+        let mut s = match base {
+            Some(s) => s,
+            None => gearscan::scenario_file::preset(self.preset.as_deref().unwrap_or("paper"))?,
+        };
+        if let Some(f) = &self.form {
+            s.form = f.parse::<Form>()?;
+        }
+        if let Some(t) = &self.ste {
+            s.ste = t.parse::<Ste>()?;
+        }
         for kv in &self.set {
             let (n, v) = name_value(kv)?;
             s.params.set(&n, v)?;
         }
+        let (rtol, atol, spp) = match s.settings.method {
+            Method::Dp54 { rtol, atol } => (rtol, atol, 256),
+            Method::Rk4 { steps_per_period } => (1e-8, 1e-8, steps_per_period),
+        };
+        let rk4 = matches!(s.settings.method, Method::Rk4 { .. });
         s.settings.method = match self.integrator {
-            Integrator::Dp54 => Method::Dp54 {
-                rtol: self.rtol,
-                atol: self.atol,
-            },
-            Integrator::Rk4 => Method::Rk4 {
-                steps_per_period: self.steps_per_period,
+            Some(Integrator::Rk4) => Method::Rk4 { steps_per_period: self.steps_per_period.unwrap_or(spp) },
+            None if rk4 => Method::Rk4 { steps_per_period: self.steps_per_period.unwrap_or(spp) },
+            _ => Method::Dp54 {
+                rtol: self.rtol.unwrap_or(rtol),
+                atol: self.atol.unwrap_or(atol),
             },
         };
-        s.settings.transient = periods("transient", &self.transient)?;
-        s.settings.record = periods("record", &self.record)?;
-        s.settings.lyapunov = self.lyapunov == OnOff::On;
-        s.settings.period_rtol = self.period_tol;
+        if let Some(t) = &self.transient {
+            s.settings.transient = periods("transient", t)?;
+        }
+        if let Some(r) = &self.record {
+            s.settings.record = periods("record", r)?;
+        }
+        if let Some(l) = self.lyapunov {
+            s.settings.lyapunov = l == OnOff::On;
+        }
+        if let Some(t) = self.period_tol {
+            s.settings.period_rtol = t;
+        }
         s.start = match (self.x0, self.v0) {
-            (None, None) => None,
+            (None, None) => s.start,
             (x, v) => {
                 let rest = gearscan::oscillator::Oscillator::rest(
                     &gearscan::model::Gear::new(s.form, s.ste, [&s.params]),
@@ -195,7 +222,8 @@ fn set_value(p: &mut Params, name: &str, v: Option<f64>) -> Result<()> {
 impl PointArgs {
     /// The one-case scenario.
     pub fn scenario(&self) -> Result<Scenario> {
-        let mut s = self.case.scenario()?;
+        let mut s = self.case.scenario(None)?;
+        s.sweep = None;
         set_value(&mut s.params, "omega", self.omega)?;
         set_value(&mut s.params, "f_p", self.fp)?;
         set_value(&mut s.params, "a", self.a)?;
@@ -207,7 +235,8 @@ impl PointArgs {
 impl GridArgs {
     /// The grid scenario; with no axis given, the built-in default grid.
     pub fn scenario(&self) -> Result<Scenario> {
-        let mut s = self.case.scenario()?;
+        let mut s = self.case.scenario(None)?;
+        s.sweep = None;
         let given = [("omega", &self.omega), ("f_p", &self.fp), ("a", &self.a)];
         let default = given.iter().all(|(_, v)| v.is_none());
         for (name, text) in given {
@@ -225,5 +254,127 @@ impl GridArgs {
         }
         s.validate(self.force)?;
         Ok(s)
+    }
+}
+
+/// Flags shared by `sweep` and `scan`.
+#[derive(Args, Debug)]
+pub struct SweepFlags {
+    /// ω as start:stop:count [default: the preset's or file's].
+    #[arg(long)]
+    pub omega: Option<String>,
+    /// The parameter that differs between lines, e.g. f_p (with --values).
+    #[arg(long, requires = "values")]
+    pub line: Option<String>,
+    /// Values of the line parameter as start:stop:count or one value.
+    #[arg(long, requires = "line", allow_hyphen_values = true)]
+    pub values: Option<String>,
+    /// Sweep directions [default: both].
+    #[arg(long, value_parser = ["up", "down", "both"])]
+    pub direction: Option<String>,
+    /// Refine each jump by bisection (to --refine-width in ω) [default: on].
+    #[arg(long, value_enum)]
+    pub refine: Option<OnOff>,
+    /// Bracket width the bisection stops at [default: 1e-4].
+    #[arg(long)]
+    pub refine_width: Option<f64>,
+    /// Allow maps beyond the size limits.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl SweepFlags {
+    /// Apply the flags to `s` (which may already have a sweep) and check it.
+    pub fn apply(&self, mut s: Scenario) -> Result<Scenario> {
+        let mut sw = s.sweep.take().unwrap_or(Sweep {
+            omega: Range::parse("omega", "0.01:1:199")?,
+            line: None,
+            direction: Direction::Both,
+            refine: Some(gearscan::scenario_file::REFINE_WIDTH),
+        });
+        if let Some(o) = &self.omega {
+            sw.omega = Range::parse("omega", o)?;
+        }
+        if let (Some(name), Some(v)) = (&self.line, &self.values) {
+            if name == "omega" {
+                return Err(Error::InvalidValue {
+                    name: "--line".into(),
+                    value: name.clone(),
+                    why: "ω is the swept parameter; lines run across another one".into(),
+                });
+            }
+            s.params.get(name)?;
+            sw.line = Some(Axis { name: name.clone(), range: Range::parse(name, v)? });
+        }
+        if let Some(d) = &self.direction {
+            sw.direction = d.parse()?;
+        }
+        match (self.refine, self.refine_width) {
+            (Some(OnOff::Off), _) => sw.refine = None,
+            (_, Some(w)) => sw.refine = Some(w),
+            (Some(OnOff::On), None) => {
+                sw.refine = sw.refine.or(Some(gearscan::scenario_file::REFINE_WIDTH))
+            }
+            (None, None) => {}
+        }
+        s.sweep = Some(sw);
+        s.validate(self.force)?;
+        Ok(s)
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    #[command(flatten)]
+    pub sweep: SweepFlags,
+    /// Also write the tables cases, strobe, jumps, windows into this directory.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub struct ScanArgs {
+    /// Scenario file (TOML; `gearscan presets NAME` prints one to start from).
+    pub file: Option<PathBuf>,
+    #[command(flatten)]
+    pub case: CaseArgs,
+    #[command(flatten)]
+    pub sweep: SweepFlags,
+    /// Output directory (must not exist or be empty) [default: gearscan-out/scan-<time>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+pub struct PresetsArgs {
+    /// Print this preset as a TOML scenario file.
+    pub name: Option<String>,
+}
+
+impl SweepArgs {
+    /// The sweep scenario: the preset (default `paper`) with the flags applied.
+    pub fn scenario(&self) -> Result<Scenario> {
+        self.sweep.apply(self.case.scenario(None)?)
+    }
+}
+
+impl ScanArgs {
+    /// The scan scenario: the file, else the preset (default `default`), with
+    /// the flags applied.
+    pub fn scenario(&self) -> Result<Scenario> {
+        let base = match (&self.file, &self.case.preset) {
+            (Some(f), None) => gearscan::scenario_file::load(f)?,
+            (Some(_), Some(_)) => {
+                return Err(Error::InvalidValue {
+                    name: "--preset".into(),
+                    value: "with a file".into(),
+                    why: "give a scenario file or a preset, not both".into(),
+                });
+            }
+            (None, p) => gearscan::scenario_file::preset(p.as_deref().unwrap_or("default"))?,
+        };
+        self.sweep.apply(self.case.scenario(Some(base))?)
     }
 }

@@ -8,11 +8,12 @@ use std::time::{Duration, Instant};
 
 use crate::error::Result;
 use crate::model::{Gear, Params};
-use crate::output::{self, Metadata};
+use crate::output::{self, Column, Metadata, Values};
 use crate::plan;
 use crate::record::CaseRecord;
 use crate::run::{self, Chain};
 use crate::scenario::Scenario;
+use crate::sweep::{SweepResult, direction_of};
 
 /// The gear model of a scenario, able to hold every case's harmonics.
 pub fn model(s: &Scenario, cases: &[Params]) -> Gear {
@@ -95,4 +96,63 @@ pub fn grid(s: &Scenario, out: &Path, threads: usize) -> Result<Summary> {
     summary.files.push(output::write_strobe(out, "part-00000", &rows, &meta)?);
     summary.elapsed = start.elapsed();
     Ok(summary)
+}
+
+/// Run a sweep scenario; with `out`, write the tables `cases`, `strobe`,
+/// `jumps` and `windows` there (it must be new or empty).
+pub fn sweep(
+    s: &Scenario,
+    out: Option<&Path>,
+    threads: usize,
+) -> Result<(SweepResult<Params>, Summary)> {
+    if let Some(dir) = out {
+        output::prepare_output_dir(dir)?;
+    }
+    let start = Instant::now();
+    let lines = plan::sweep_lines(s);
+    let cases: Vec<Params> = lines.iter().flat_map(|l| l.points.clone()).collect();
+    let m = model(s, &cases);
+    let sw = s.sweep.as_ref().expect("a sweep scenario");
+    let result = crate::sweep::run(&m, &s.settings, &lines, sw.direction, sw.refine, threads);
+    let mut summary = Summary::default();
+    result.records.iter().for_each(|r| summary.add(r));
+    if let Some(dir) = out {
+        let meta = metadata(s, m.harmonics);
+        let extra = vec![
+            Column {
+                name: "line".into(),
+                values: Values::U64(result.records.iter().map(|r| r.chain / 2).collect()),
+            },
+            Column {
+                name: "direction".into(),
+                values: Values::Str(
+                    result
+                        .records
+                        .iter()
+                        .map(|r| direction_of(r.chain).to_string())
+                        .collect(),
+                ),
+            },
+        ];
+        let part = "part-00000";
+        summary.files.push(output::write_cases_with(dir, part, extra, &result.records, &meta)?);
+        summary.files.push(output::write_strobe(dir, part, &result.records, &meta)?);
+        let line_name = sw.line.as_ref().map_or("", |a| a.name.as_str());
+        summary.files.push(output::write_table(
+            dir,
+            "jumps",
+            part,
+            &crate::sweep::jumps_columns(&result.jumps, line_name),
+            &meta,
+        )?);
+        summary.files.push(output::write_table(
+            dir,
+            "windows",
+            part,
+            &crate::sweep::windows_columns(&result.windows, line_name),
+            &meta,
+        )?);
+    }
+    summary.elapsed = start.elapsed();
+    Ok((result, summary))
 }

@@ -38,4 +38,6 @@ pub mod plan;
 pub mod record;
 pub mod run;
 pub mod scenario;
+pub mod scenario_file;
+pub mod sweep;
 pub mod zoo;

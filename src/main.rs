@@ -33,6 +33,22 @@ fn run() -> anyhow::Result<()> {
             report::summary("grid", &summary, &out);
             Ok(())
         }
+        Command::Sweep(a) => {
+            let s = a.scenario()?;
+            let (result, summary) = gearscan::job::sweep(&s, a.out.as_deref(), a.case.threads)?;
+            report::sweep(&s, &result, &summary, a.out.as_deref());
+            Ok(())
+        }
+        Command::Scan(a) => {
+            let s = a.scenario()?;
+            let out = a.out.clone().unwrap_or_else(|| report::default_out("scan"));
+            eprintln!("gearscan scan `{}`: {} cases → {}", s.name, s.cases(), out.display());
+            let (result, summary) = gearscan::job::sweep(&s, Some(&out), a.case.threads)?;
+            report::scan(&result, &summary);
+            report::summary("scan", &summary, &out);
+            Ok(())
+        }
+        Command::Presets(a) => report::presets(a.name.as_deref()),
     }
 }
 

@@ -501,6 +501,10 @@ impl Oscillator for Gear {
         p.omega
     }
 
+    fn with_omega(&self, p: &Params, omega: f64) -> Params {
+        Params { omega, ..p.clone() }
+    }
+
     fn half_jump(&self, p: &Params) -> Option<f64> {
         (self.form == Form::Relative && self.ste == Ste::Parabolic)
             .then(|| -4.0 * PI * p.a * p.omega / (p.n_p * p.n_p))

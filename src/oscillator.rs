@@ -45,6 +45,8 @@ pub trait Oscillator: Sync + Send {
     fn eval<R: Real>(&self, lanes: &Self::Lanes<R>, tau: R, y: R, v: R) -> Eval<R>;
     /// Forcing frequency ω of a case.
     fn omega(&self, p: &Self::Params) -> f64;
+    /// The case `p` at another forcing frequency (for sweeps and refinement).
+    fn with_omega(&self, p: &Self::Params, omega: f64) -> Self::Params;
     /// Velocity jump applied to y′ where τ wraps from T/2 to −T/2, if any.
     fn half_jump(&self, _p: &Self::Params) -> Option<f64> {
         None

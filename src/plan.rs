@@ -60,3 +60,35 @@ mod tests {
         assert_eq!(c[5].id, 5);
     }
 }
+
+/// The lines of a sweep scenario: one per value of the line parameter (one
+/// line if there is none), each with its cases at ascending ω.
+pub fn sweep_lines(s: &Scenario) -> Vec<crate::sweep::Line<Params>> {
+    let Some(sw) = &s.sweep else {
+        return Vec::new();
+    };
+    let omegas = sw.omega.values();
+    let values = sw.line.as_ref().map_or(vec![f64::NAN], |a| a.range.values());
+    values
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            let mut base = s.params.clone();
+            if let Some(a) = &sw.line {
+                base.set(&a.name, v).expect("axes are validated");
+            }
+            crate::sweep::Line {
+                id: i as u64,
+                value: v,
+                points: omegas
+                    .iter()
+                    .map(|&w| Params {
+                        omega: w,
+                        ..base.clone()
+                    })
+                    .collect(),
+                start: s.start,
+            }
+        })
+        .collect()
+}

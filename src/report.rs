@@ -99,3 +99,109 @@ pub fn summary(what: &str, s: &Summary, out: &Path) {
         println!("  {}", f.display());
     }
 }
+
+use gearscan::sweep::{JumpRow, SweepResult, WindowRow};
+
+fn side(s: &gearscan::sweep::Side) -> String {
+    format!("{:>9.4} {:>3} {:<12} {}", s.x_rms, s.period, s.regime, s.class)
+}
+
+fn line_label(param: &str, v: f64) -> String {
+    if v.is_nan() { "-".into() } else { format!("{param}={v}") }
+}
+
+/// The jumps as a readable table.
+pub fn jumps_table(param: &str, jumps: &[JumpRow]) {
+    println!(
+        "{:<4} {:<5} {:<12} {:>9} {:>9} {:>10}  {:<18} {:<34} after",
+        "line", "dir", "", "ω before", "ω after", "ω jump", "changed", "before (x_rms period regime class)"
+    );
+    for j in jumps {
+        println!(
+            "{:<4} {:<5} {:<12} {:>9.4} {:>9.4} {:>10.5}  {:<18} {:<34} {}",
+            j.line,
+            j.direction,
+            line_label(param, j.line_value),
+            j.omega_before,
+            j.omega_after,
+            j.omega_jump,
+            j.changed,
+            side(&j.before),
+            side(&j.after)
+        );
+    }
+}
+
+/// The coexistence windows as a readable table.
+pub fn windows_table(param: &str, windows: &[WindowRow]) {
+    println!(
+        "{:<4} {:<12} {:>8} {:>8} {:>6}  {:<34} down (at the window's middle)",
+        "line", "", "ω lo", "ω hi", "points", "up (x_rms period regime class)"
+    );
+    for w in windows {
+        println!(
+            "{:<4} {:<12} {:>8.4} {:>8.4} {:>6}  {:<34} {}",
+            w.line,
+            line_label(param, w.line_value),
+            w.omega_lo,
+            w.omega_hi,
+            w.points,
+            side(&w.up),
+            side(&w.down)
+        );
+    }
+}
+
+/// Print a sweep's jumps and windows.
+pub fn sweep(s: &Scenario, r: &SweepResult<Params>, summary: &Summary, out: Option<&Path>) {
+    let param = s
+        .sweep
+        .as_ref()
+        .and_then(|sw| sw.line.as_ref())
+        .map_or("", |a| a.name.as_str());
+    println!("jumps ({}):", r.jumps.len());
+    jumps_table(param, &r.jumps);
+    println!("\ncoexistence windows ({}):", r.windows.len());
+    windows_table(param, &r.windows);
+    println!(
+        "\n{} cases (+{} to refine jumps) in {:.2} s ({:.0} cases/s)",
+        summary.cases,
+        r.refine_cases,
+        summary.elapsed.as_secs_f64(),
+        (summary.cases + r.refine_cases) as f64 / summary.elapsed.as_secs_f64().max(1e-9)
+    );
+    if let Some(dir) = out {
+        println!("tables in {}", dir.display());
+    }
+}
+
+/// The scan's jump and window counts.
+pub fn scan(r: &SweepResult<Params>, _summary: &Summary) {
+    println!(
+        "jumps: {} ({} up, {} down)   coexistence windows: {}   refinement cases: {}",
+        r.jumps.len(),
+        r.jumps.iter().filter(|j| j.direction == "up").count(),
+        r.jumps.iter().filter(|j| j.direction == "down").count(),
+        r.windows.len(),
+        r.refine_cases
+    );
+}
+
+/// List the presets, or print one as TOML.
+pub fn presets(name: Option<&str>) -> anyhow::Result<()> {
+    use gearscan::scenario_file::{PRESETS, preset, to_toml};
+    match name {
+        None => {
+            for (n, d) in PRESETS {
+                println!("{n:<12} {d}");
+            }
+            println!("\n`gearscan presets NAME > my.toml` writes one to edit; run it with `gearscan scan my.toml`.");
+        }
+        Some(n) => {
+            let s = preset(n)?;
+            let d = PRESETS.iter().find(|p| p.0 == n).map(|p| p.1);
+            print!("{}", to_toml(&s, d));
+        }
+    }
+    Ok(())
+}

@@ -133,18 +133,21 @@ pub fn run_with<R: Real, M: Oscillator>(
     sink: &(dyn Fn(CaseRecord<M::Params>) + Sync),
 ) {
     let next = AtomicUsize::new(0);
-    let work = || {
-        if settings.lyapunov {
-            Batch::<R, M, 8>::new(model, settings, chains, &next, sink).run()
-        } else {
-            Batch::<R, M, 4>::new(model, settings, chains, &next, sink).run()
-        }
-    };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .expect("a rayon pool of the requested size");
-    let workers = pool.current_num_threads().min(chains.len().div_ceil(R::LANES)).max(1);
+    let workers = pool.current_num_threads().min(chains.len()).max(1);
+    // With fewer chains than lanes × workers, share them out instead of
+    // letting the first batch take them all (a sweep of one line has two).
+    let fill = chains.len().div_ceil(workers).min(R::LANES);
+    let work = || {
+        if settings.lyapunov {
+            Batch::<R, M, 8>::new(model, settings, chains, &next, sink).run(fill)
+        } else {
+            Batch::<R, M, 4>::new(model, settings, chains, &next, sink).run(fill)
+        }
+    };
     pool.scope(|s| {
         for _ in 0..workers {
             s.spawn(|_| work());
@@ -292,9 +295,15 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         }
     }
 
-    fn run(mut self) {
+    /// Fill `fill` lanes (the rest start idle), then step until every chain
+    /// this batch took is done.
+    fn run(mut self, fill: usize) {
         for i in 0..R::LANES {
-            self.take_chain(i);
+            if i < fill {
+                self.take_chain(i);
+            } else {
+                self.idle(i);
+            }
         }
         self.refresh(self.active);
         while self.active.any() {
@@ -506,7 +515,13 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         } else if c < self.chains.len() {
             self.take_chain(i);
         } else {
-            // Idle: a zero step that never lands and never counts.
+            self.idle(i);
+        }
+    }
+
+    /// Idle: a zero step that never lands and never counts.
+    fn idle(&mut self, i: usize) {
+        {
             self.active = R::mask_with(self.active, i, false);
             self.rec = R::mask_with(self.rec, i, false);
             set(&mut self.h, i, 0.0);

@@ -110,10 +110,50 @@ pub struct Axis {
     pub range: Range,
 }
 
+/// Which way ω is swept along a line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Direction {
+    Up,
+    Down,
+    Both,
+}
+
+impl std::str::FromStr for Direction {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s {
+            "up" => Ok(Direction::Up),
+            "down" => Ok(Direction::Down),
+            "both" => Ok(Direction::Both),
+            _ => Err(Error::Parse {
+                name: "direction".into(),
+                text: s.into(),
+                why: "expected up, down or both".into(),
+            }),
+        }
+    }
+}
+
+/// A map of frequency sweeps: ω swept along each line, the lines across a
+/// second parameter.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Sweep {
+    /// The swept frequencies (an up-sweep visits them in order).
+    pub omega: Range,
+    /// The parameter that differs between lines, and its values; `None`: one line.
+    pub line: Option<Axis>,
+    pub direction: Direction,
+    /// Refine each jump by bisection to this width in ω; `None`: no refinement.
+    pub refine: Option<f64>,
+}
+
 /// Everything a run needs, checked.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Scenario {
-    /// Preset the parameters started from.
+    /// The scenario's name (a preset's name, or the file's).
+    pub name: String,
+    /// Parameter preset the parameters started from (`paper`, `paper-light`).
     pub preset: String,
     pub form: Form,
     pub ste: Ste,
@@ -124,12 +164,15 @@ pub struct Scenario {
     pub start: Option<(f64, f64)>,
     /// Grid axes (empty for a single point).
     pub axes: Vec<Axis>,
+    /// Sweeps (for `sweep` and `scan`).
+    pub sweep: Option<Sweep>,
 }
 
 impl Scenario {
     /// A scenario on a preset's parameters with default settings.
     pub fn from_preset(preset: &str) -> Result<Self> {
         Ok(Scenario {
+            name: preset.into(),
             preset: preset.into(),
             form: Form::Relative,
             ste: Ste::Sine,
@@ -137,11 +180,17 @@ impl Scenario {
             settings: Settings::default(),
             start: None,
             axes: Vec::new(),
+            sweep: None,
         })
     }
 
-    /// Number of cases of the grid.
+    /// Number of cases of the grid or of the sweeps (before refinement).
     pub fn cases(&self) -> usize {
+        if let Some(sw) = &self.sweep {
+            let lines = sw.line.as_ref().map_or(1, |a| a.range.count);
+            let dirs = if sw.direction == Direction::Both { 2 } else { 1 };
+            return sw.omega.count.saturating_mul(lines).saturating_mul(dirs);
+        }
         self.axes
             .iter()
             .map(|a| a.range.count)
@@ -163,8 +212,22 @@ impl Scenario {
                 }
             }
         }
+        let mut axes = self.axes.clone();
+        if let Some(sw) = &self.sweep {
+            axes.push(Axis { name: "omega".into(), range: sw.omega });
+            axes.extend(sw.line.clone());
+            if let Some(w) = sw.refine {
+                if !(w.is_finite() && w > 0.0) {
+                    return Err(Error::InvalidValue {
+                        name: "refine".into(),
+                        value: w.to_string(),
+                        why: "the refinement width must be a number > 0".into(),
+                    });
+                }
+            }
+        }
         let mut seen = Vec::new();
-        for a in &self.axes {
+        for a in &axes {
             a.range.check(&a.name)?;
             if seen.contains(&&a.name) {
                 return Err(Error::InvalidValue {

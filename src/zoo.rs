@@ -75,6 +75,10 @@ impl Oscillator for Duffing {
         p.omega
     }
 
+    fn with_omega(&self, p: &DuffingParams, omega: f64) -> DuffingParams {
+        DuffingParams { omega, ..*p }
+    }
+
     fn rest(&self, _p: &DuffingParams) -> (f64, f64) {
         (0.0, 0.0)
     }
