@@ -136,7 +136,34 @@ pub fn sweep(
         ];
         let part = "part-00000";
         summary.files.push(output::write_cases_with(dir, part, extra, &result.records, &meta)?);
-        summary.files.push(output::write_strobe(dir, part, &result.records, &meta)?);
+        // The strobe rows of a sweep carry its line and direction too.
+        let per_sample = |r: &CaseRecord<Params>| r.strobe.len();
+        let mut strobe = vec![
+            Column {
+                name: "line".into(),
+                values: Values::U64(
+                    result
+                        .records
+                        .iter()
+                        .flat_map(|r| std::iter::repeat_n(r.chain / 2, per_sample(r)))
+                        .collect(),
+                ),
+            },
+            Column {
+                name: "direction".into(),
+                values: Values::Str(
+                    result
+                        .records
+                        .iter()
+                        .flat_map(|r| {
+                            std::iter::repeat_n(direction_of(r.chain).to_string(), per_sample(r))
+                        })
+                        .collect(),
+                ),
+            },
+        ];
+        strobe.extend(output::strobe_columns(&result.records));
+        summary.files.push(output::write_table(dir, output::STROBE, part, &strobe, &meta)?);
         let line_name = sw.line.as_ref().map_or("", |a| a.name.as_str());
         summary.files.push(output::write_table(
             dir,

@@ -13,13 +13,13 @@
 //! `*.parquet` glob matches), synced, then renamed into place: a reader never
 //! sees half a file.
 //!
-//! The `cases` table ([`cases_columns`]): `case, index, form, ste`, every
+//! The `cases` table ([`cases_columns`]): `chain, index, form, ste`, every
 //! parameter named as in MODEL.md ([`Params::names`]), `x_mean, x_rms, x_std,
 //! x_min, x_max, regime, impacts_per_period, period, lyap_1, lyap_2,
 //! lyap_sum_residual, class, status, transient, record, steps, rejected,
 //! x_end, v_end`. Columns that only some runs have (a sweep's `line` and
 //! `direction`) are prepended with [`write_cases_with`]. The `strobe` table
-//! ([`strobe_columns`]): `case, index, omega, k, x, v`, one row per sample.
+//! ([`strobe_columns`]): `chain, index, omega, k, x, v`, one row per sample.
 
 use std::fs::{self, File, OpenOptions};
 use std::io::Write;
@@ -153,7 +153,7 @@ pub fn cases_columns(records: &[CaseRecord<Params>], meta: &Metadata) -> Result<
 
     let (form, ste) = (&meta.form, &meta.ste);
     let mut cols = vec![
-        u64s("case", |r| r.chain),
+        u64s("chain", |r| r.chain),
         u32s("index", |r| r.index),
         strs("form", &|_| form.clone()),
         strs("ste", &|_| ste.clone()),
@@ -201,7 +201,7 @@ pub fn strobe_columns(records: &[CaseRecord<Params>]) -> Vec<Column> {
         .flat_map(|r| (0u32..).zip(&r.strobe).map(move |(k, &s)| (r, k, s)))
         .collect();
     vec![
-        Column::of("case", &rows, |r: &Row| r.0.chain, Values::U64),
+        Column::of("chain", &rows, |r: &Row| r.0.chain, Values::U64),
         Column::of("index", &rows, |r: &Row| r.0.index, Values::U32),
         Column::of("omega", &rows, |r: &Row| r.0.params.omega, Values::F64),
         Column::of("k", &rows, |r: &Row| r.1, Values::U32),
@@ -542,7 +542,7 @@ mod tests {
         let tail = "x_mean x_rms x_std x_min x_max regime impacts_per_period period lyap_1 \
                     lyap_2 lyap_sum_residual class status transient record steps rejected \
                     x_end v_end";
-        let head = ["case", "index", "form", "ste"].map(String::from);
+        let head = ["chain", "index", "form", "ste"].map(String::from);
         let want: Vec<String> = (head.into_iter())
             .chain(Params::names(2))
             .chain(tail.split_whitespace().map(String::from))
@@ -551,7 +551,7 @@ mod tests {
         let schema = b.schema();
         for f in schema.fields() {
             let want = match f.name().as_str() {
-                "case" | "steps" | "rejected" => DataType::UInt64,
+                "chain" | "steps" | "rejected" => DataType::UInt64,
                 "index" | "period" | "transient" | "record" => DataType::UInt32,
                 "form" | "ste" | "regime" | "class" | "status" => DataType::Utf8,
                 _ => DataType::Float64,
@@ -559,7 +559,7 @@ mod tests {
             assert_eq!(f.data_type(), &want, "{}", f.name());
         }
 
-        assert_eq!(u64s(&b, "case"), [10, 11, 12]);
+        assert_eq!(u64s(&b, "chain"), [10, 11, 12]);
         assert_eq!(u32s(&b, "index"), [0, 1, 2]);
         assert_eq!(strs(&b, "form"), ["absolute"; 3]);
         assert_eq!(strs(&b, "ste"), ["sine"; 3]);
@@ -608,8 +608,8 @@ mod tests {
         let (b, kv) = read(&path);
         // Records 0..4 hold 0, 1, 2, 3 samples.
         assert_eq!(b.num_rows(), 6);
-        assert_eq!(names(&b), ["case", "index", "omega", "k", "x", "v"]);
-        assert_eq!(u64s(&b, "case"), [11, 12, 12, 13, 13, 13]);
+        assert_eq!(names(&b), ["chain", "index", "omega", "k", "x", "v"]);
+        assert_eq!(u64s(&b, "chain"), [11, 12, 12, 13, 13, 13]);
         assert_eq!(u32s(&b, "index"), [1, 2, 2, 3, 3, 3]);
         assert_eq!(u32s(&b, "k"), [0, 0, 1, 0, 1, 2]);
         assert_eq!(f64s(&b, "x"), [0.0, 0.0, 1.0, 0.0, 1.0, 2.0]);
@@ -635,7 +635,7 @@ mod tests {
         ];
         let path = write_cases_with(&dir.0, "p", extra.clone(), &recs, &meta(2)).unwrap();
         let (b, _) = read(&path);
-        assert_eq!(names(&b)[..3], ["line", "direction", "case"]);
+        assert_eq!(names(&b)[..3], ["line", "direction", "chain"]);
         assert_eq!(u64s(&b, "line"), [4, 5]);
         assert_eq!(strs(&b, "direction"), ["up", "down"]);
 
@@ -679,7 +679,7 @@ mod tests {
         write_cases(&dir.0, "p", &[record(0), record(1)], &meta(2)).unwrap();
         let path = write_cases(&dir.0, "p", &[record(2)], &meta(2)).unwrap();
         let (b, _) = read(&path);
-        assert_eq!(u64s(&b, "case"), [12]);
+        assert_eq!(u64s(&b, "chain"), [12]);
     }
 
     #[test]

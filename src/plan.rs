@@ -40,27 +40,6 @@ pub fn grid_chains(s: &Scenario) -> Vec<Chain<Params>> {
         .collect()
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::scenario::{Axis, Range};
-
-    #[test]
-    fn grid_is_row_major() {
-        let mut s = Scenario::from_preset("paper").unwrap();
-        s.axes = vec![
-            Axis { name: "f_p".into(), range: Range { start: 1.0, stop: 2.0, count: 2 } },
-            Axis { name: "omega".into(), range: Range { start: 0.1, stop: 0.3, count: 3 } },
-        ];
-        let c = grid_chains(&s);
-        assert_eq!(c.len(), 6);
-        assert_eq!((c[0].points[0].f_p, c[0].points[0].omega), (1.0, 0.1));
-        assert_eq!((c[2].points[0].f_p, c[2].points[0].omega), (1.0, 0.3));
-        assert_eq!((c[3].points[0].f_p, c[3].points[0].omega), (2.0, 0.1));
-        assert_eq!(c[5].id, 5);
-    }
-}
-
 /// The lines of a sweep scenario: one per value of the line parameter (one
 /// line if there is none), each with its cases at ascending ω.
 pub fn sweep_lines(s: &Scenario) -> Vec<crate::sweep::Line<Params>> {
@@ -91,4 +70,25 @@ pub fn sweep_lines(s: &Scenario) -> Vec<crate::sweep::Line<Params>> {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{Axis, Range};
+
+    #[test]
+    fn grid_is_row_major() {
+        let mut s = Scenario::from_preset("paper").unwrap();
+        s.axes = vec![
+            Axis { name: "f_p".into(), range: Range { start: 1.0, stop: 2.0, count: 2 } },
+            Axis { name: "omega".into(), range: Range { start: 0.1, stop: 0.3, count: 3 } },
+        ];
+        let c = grid_chains(&s);
+        assert_eq!(c.len(), 6);
+        assert_eq!((c[0].points[0].f_p, c[0].points[0].omega), (1.0, 0.1));
+        assert_eq!((c[2].points[0].f_p, c[2].points[0].omega), (1.0, 0.3));
+        assert_eq!((c[3].points[0].f_p, c[3].points[0].omega), (2.0, 0.1));
+        assert_eq!(c[5].id, 5);
+    }
 }

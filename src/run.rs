@@ -397,10 +397,8 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
                 };
                 self.finish(i, status);
                 dirty = R::mask_with(dirty, i, true);
-            } else if lb >> i & 1 == 1 {
-                if self.landed(i) {
-                    dirty = R::mask_with(dirty, i, true);
-                }
+            } else if lb >> i & 1 == 1 && self.landed(i) {
+                dirty = R::mask_with(dirty, i, true);
             }
         }
         if dirty.any() {
@@ -584,8 +582,8 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
     /// Evaluate the derivative (and jet) afresh in the lanes of `m`.
     fn refresh(&mut self, m: R::Mask) {
         let (d, e) = rhs::<R, M, N>(self.model, &self.lanes, self.shift, self.tau, &self.y);
-        for k in 0..N {
-            self.k1[k] = R::select(m, d[k], self.k1[k]);
+        for (k1, d) in self.k1.iter_mut().zip(d) {
+            *k1 = R::select(m, d, *k1);
         }
         self.jet = Jet {
             x: R::select(m, e.x, self.jet.x),

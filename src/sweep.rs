@@ -7,7 +7,6 @@
 //! test rig would. All chains (every line, both directions) run side by side
 //! in lanes; a chain's id is `2·line + 0` (up) or `2·line + 1` (down).
 
-use crate::detect::attractors::same_attractor;
 use crate::detect::jumps::{Change, JumpTol, find_jumps, same_branch};
 use crate::detect::windows::find_windows;
 use crate::lanes::Wide;
@@ -222,6 +221,9 @@ pub fn analyse<M: Oscillator>(
     }
 }
 
+/// A jump found on the grid: chain id, the cases before and after, what changed.
+type Found<P> = (u64, CaseRecord<P>, CaseRecord<P>, String);
+
 /// Records grouped by chain (the input is in (chain, index) order).
 fn split_chains<P>(records: &[CaseRecord<P>]) -> Vec<&[CaseRecord<P>]> {
     records.chunk_by(|a, b| a.chain == b.chain).collect()
@@ -234,7 +236,7 @@ fn split_chains<P>(records: &[CaseRecord<P>]) -> Vec<&[CaseRecord<P>]> {
 fn bisect<M: Oscillator>(
     model: &M,
     settings: &Settings,
-    found: &[(u64, CaseRecord<M::Params>, CaseRecord<M::Params>, String)],
+    found: &[Found<M::Params>],
     width: f64,
     threads: usize,
 ) -> Vec<(f64, f64, usize)> {
@@ -282,11 +284,6 @@ fn bisect<M: Oscillator>(
         .into_iter()
         .map(|(a, hi, n)| (omega(&a.params), hi, n))
         .collect()
-}
-
-/// Whether the up and down sweeps agree at grid point `k` (for reports).
-pub fn agree<P>(up: &CaseRecord<P>, down: &CaseRecord<P>) -> bool {
-    same_attractor(up, down, ATTRACTOR_TOL)
 }
 
 use crate::output::{Column, Values};
