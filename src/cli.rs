@@ -29,6 +29,14 @@ pub enum Command {
     Scan(ScanArgs),
     /// List the built-in scenario presets, or print one as an editable TOML file.
     Presets(PresetsArgs),
+    /// Progress of a (sharded) scan from its output directory's manifests.
+    Status(StatusArgs),
+    /// Basins of attraction over a grid of initial conditions (at one ω or across a range).
+    Basin(BasinArgs),
+    /// Bifurcation diagram in ω: strobe samples of up- and down-sweeps.
+    Bifurcation(BifurcationArgs),
+    /// One case's dense time series over chosen periods, with its strobe samples.
+    Trace(TraceArgs),
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -133,6 +141,52 @@ pub struct GridArgs {
     /// Allow grids beyond the size limits.
     #[arg(long)]
     pub force: bool,
+    #[command(flatten)]
+    pub run: RunFlags,
+}
+
+/// How a run that writes a directory proceeds.
+#[derive(Args, Debug, Clone)]
+pub struct RunFlags {
+    /// Continue the run in its --out directory, skipping finished chunks.
+    #[arg(long)]
+    pub resume: bool,
+    /// Run only shard I of N (chunks with id % N == I), e.g. --shard 3/8.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// No progress output.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Print the number of cases and chunks and an estimated run time, then stop.
+    #[arg(long)]
+    pub dry_run: bool,
+}
+
+impl RunFlags {
+    /// The shard as (i, n); (0, 1) when not sharded.
+    pub fn shard(&self) -> Result<(usize, usize)> {
+        let Some(text) = &self.shard else {
+            return Ok((0, 1));
+        };
+        let err = |why: &str| Error::Parse {
+            name: "--shard".into(),
+            text: text.clone(),
+            why: why.into(),
+        };
+        let (i, n) = text.split_once('/').ok_or_else(|| err("expected I/N, e.g. 3/8"))?;
+        let i: usize = i.trim().parse().map_err(|_| err("I is not a whole number"))?;
+        let n: usize = n.trim().parse().map_err(|_| err("N is not a whole number"))?;
+        if n == 0 || i >= n {
+            return Err(err("needs 0 <= I < N"));
+        }
+        Ok((i, n))
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct StatusArgs {
+    /// A scan's output directory.
+    pub dir: PathBuf,
 }
 
 fn periods(name: &str, text: &str) -> Result<Periods> {
@@ -332,6 +386,8 @@ pub struct SweepArgs {
     /// Also write the tables cases, strobe, jumps, windows into this directory.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub run: RunFlags,
 }
 
 #[derive(Args, Debug)]
@@ -345,6 +401,8 @@ pub struct ScanArgs {
     /// Output directory (must not exist or be empty) [default: gearscan-out/scan-<time>].
     #[arg(long)]
     pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub run: RunFlags,
 }
 
 #[derive(Args, Debug)]
@@ -376,5 +434,159 @@ impl ScanArgs {
             (None, p) => gearscan::scenario_file::preset(p.as_deref().unwrap_or("default"))?,
         };
         self.sweep.apply(self.case.scenario(Some(base))?)
+    }
+}
+
+/// Flags of `gearscan basin`. Its `--x0`/`--v0` are grids, so the single
+/// initial state of [`CaseArgs`] is renamed (`--start-x0`, `--start-v0`,
+/// hidden): it only moves the response that sizes the default grid.
+#[derive(Args, Debug)]
+#[command(mut_arg("x0", |a| a.long("start-x0").hide(true)))]
+#[command(mut_arg("v0", |a| a.long("start-v0").hide(true)))]
+pub struct BasinArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// ω: one value, or start:stop:count for basins across ω with labels continued
+    /// from each ω to the next [default: the preset's, 0.5].
+    #[arg(long)]
+    pub omega: Option<String>,
+    /// Initial x grid, lo:hi:n [default: the response from rest, x_min..x_max, widened by
+    /// half its span on each side; n = 100, or 40 with an ω range].
+    #[arg(id = "x0_grid", long = "x0", value_name = "LO:HI:N", allow_hyphen_values = true)]
+    pub x0: Option<String>,
+    /// Initial x′ grid, lo:hi:n [default: as --x0, from the extremes of x′].
+    #[arg(id = "v0_grid", long = "v0", value_name = "LO:HI:N", allow_hyphen_values = true)]
+    pub v0: Option<String>,
+    /// Settling rounds: a case not yet periodic continues for another
+    /// --transient + --record periods, up to this many rounds [default: 4].
+    #[arg(long)]
+    pub rounds: Option<u32>,
+    /// Attractor matching tolerance, relative to the orbit's size [default: 1e-3].
+    #[arg(long)]
+    pub tol: Option<f64>,
+    /// Continuation across ω: largest centroid distance (relative to the
+    /// orbits' size) at which an attractor continues one at the previous ω [default: 0.1].
+    #[arg(long)]
+    pub match_tol: Option<f64>,
+    /// Output directory (must not exist or be empty) [default: gearscan-out/basin-<time>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Allow grids beyond the size limits.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl BasinArgs {
+    /// The scenario (one settling round in its settings: --transient and
+    /// --record default to 50 and 32 here) and what to compute.
+    pub fn scenario(&self) -> Result<(Scenario, gearscan::basin::Spec)> {
+        use gearscan::basin;
+        let mut s = self.case.scenario(None)?;
+        s.sweep = None;
+        if self.case.transient.is_none() {
+            s.settings.transient = Periods::Fixed(basin::TRANSIENT);
+        }
+        if self.case.record.is_none() {
+            s.settings.record = Periods::Fixed(basin::RECORD);
+        }
+        let omega = match &self.omega {
+            Some(text) => Range::parse("omega", text)?,
+            None => Range::single(s.params.omega),
+        };
+        s.params.set("omega", omega.start)?;
+        s.validate(false)?;
+        let grid = |name: &str, text: &Option<String>| text.as_deref().map(|t| Range::parse(name, t)).transpose();
+        let spec = basin::Spec {
+            omega,
+            x0: grid("x0", &self.x0)?,
+            v0: grid("v0", &self.v0)?,
+            rounds: self.rounds.unwrap_or(basin::ROUNDS),
+            tol: self.tol.unwrap_or(basin::TOL),
+            match_tol: self.match_tol.unwrap_or(basin::MATCH_TOL),
+        };
+        spec.validate(&s, self.force)?;
+        Ok((s, spec))
+    }
+}
+
+/// Flags of `gearscan bifurcation`.
+#[derive(Args, Debug)]
+pub struct BifurcationArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// ω as start:stop:count [default: the preset's sweep range].
+    #[arg(long)]
+    pub omega: Option<String>,
+    /// Strobe samples per ω: the recorded periods [default: --record, auto = clip(2000/T, 64, 100)].
+    #[arg(long, conflicts_with = "record")]
+    pub samples: Option<u32>,
+    /// Sweep directions [default: both].
+    #[arg(long, value_parser = ["up", "down", "both"])]
+    pub direction: Option<String>,
+    /// Output directory (must not exist or be empty) [default: gearscan-out/bifurcation-<time>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Allow maps beyond the size limits.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl BifurcationArgs {
+    /// One line of sweeps in ω, no jump refinement, --samples recorded periods.
+    pub fn scenario(&self) -> Result<Scenario> {
+        let mut s = self.case.scenario(None)?;
+        let mut sw = s.sweep.take().unwrap_or(Sweep {
+            omega: Range::parse("omega", "0.01:1:199")?,
+            line: None,
+            direction: Direction::Both,
+            refine: None,
+        });
+        if let Some(o) = &self.omega {
+            sw.omega = Range::parse("omega", o)?;
+        }
+        sw.line = None;
+        sw.refine = None;
+        sw.direction = match &self.direction {
+            Some(d) => d.parse()?,
+            None => Direction::Both,
+        };
+        s.sweep = Some(sw);
+        if let Some(n) = self.samples {
+            s.settings.record = Periods::Fixed(n);
+        }
+        s.validate(self.force)?;
+        Ok(s)
+    }
+}
+
+/// Flags of `gearscan trace`.
+#[derive(Args, Debug)]
+pub struct TraceArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// Mesh frequency ω / ω_n [default: the preset's, 0.5].
+    #[arg(long)]
+    pub omega: Option<f64>,
+    /// Periods to trace, FIRST:END (END excluded), counted like the strobe samples
+    /// from the end of the transient.
+    #[arg(long, default_value = "0:10", value_name = "FIRST:END")]
+    pub periods: String,
+    /// Samples per period.
+    #[arg(long, default_value_t = 200)]
+    pub per_period: u32,
+    /// Output directory (must not exist or be empty) [default: gearscan-out/trace-<time>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+impl TraceArgs {
+    /// The one-case scenario and the window.
+    pub fn scenario(&self) -> Result<(Scenario, gearscan::trace::Window)> {
+        let mut s = self.case.scenario(None)?;
+        s.sweep = None;
+        set_value(&mut s.params, "omega", self.omega)?;
+        s.validate(false)?;
+        let w = gearscan::trace::Window::parse(&self.periods, self.per_period)?;
+        Ok((s, w))
     }
 }

@@ -1,9 +1,9 @@
 //! Jobs: a checked scenario planned, run and written — what the commands do,
-//! as library calls.
+//! as library calls. Runs that write files go through [`crate::scan`]
+//! (chunked, resumable, shardable); this module holds the pieces they share.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
 use crate::error::Result;
@@ -13,11 +13,15 @@ use crate::plan;
 use crate::record::CaseRecord;
 use crate::run::{self, Chain};
 use crate::scenario::Scenario;
-use crate::sweep::{SweepResult, direction_of};
+use crate::sweep::{JumpRow, SweepResult, WindowRow, direction_of};
 
 /// The gear model of a scenario, able to hold every case's harmonics.
-pub fn model(s: &Scenario, cases: &[Params]) -> Gear {
-    Gear::new(s.form, s.ste, cases.iter().chain([&s.params]))
+pub fn model(s: &Scenario) -> Gear {
+    Gear {
+        form: s.form,
+        ste: s.ste,
+        harmonics: plan::harmonics(s).max(1),
+    }
 }
 
 /// One case: the scenario's parameters from its initial state.
@@ -27,13 +31,12 @@ pub fn point(s: &Scenario) -> CaseRecord<Params> {
         points: vec![s.params.clone()],
         start: s.start,
     }];
-    let m = model(s, &chains[0].points);
-    run::collect::<crate::lanes::Wide, _>(&m, &s.settings, &chains, 1)
+    run::collect::<crate::lanes::Wide, _>(&model(s), &s.settings, &chains, 1)
         .pop()
         .expect("one chain gives one record")
 }
 
-/// What a finished grid or scan reports.
+/// What a grid, sweep or scan reports.
 #[derive(Clone, Debug, Default)]
 pub struct Summary {
     pub cases: usize,
@@ -66,120 +69,107 @@ impl Summary {
 }
 
 /// The metadata every file of a scenario's run carries.
-pub fn metadata(s: &Scenario, harmonics: usize) -> Metadata {
+pub fn metadata(s: &Scenario) -> Metadata {
     Metadata {
         scenario_json: s.to_json(),
-        harmonics,
+        harmonics: plan::harmonics(s).max(1),
         form: s.form.to_string(),
         ste: s.ste.to_string(),
     }
 }
 
-/// Run a grid scenario on `threads` threads (0: all cores) and write the
-/// tables `cases` and `strobe` into `out`, which must be new or empty.
-pub fn grid(s: &Scenario, out: &Path, threads: usize) -> Result<Summary> {
-    output::prepare_output_dir(out)?;
-    let start = Instant::now();
-    let chains = plan::grid_chains(s);
-    let cases: Vec<Params> = chains.iter().flat_map(|c| c.points.clone()).collect();
-    let m = model(s, &cases);
-    let rows = Mutex::new(Vec::with_capacity(chains.len()));
-    run::run(&m, &s.settings, &chains, threads, &|r| {
-        rows.lock().expect("no panic holds the lock").push(r)
-    });
-    let mut rows = rows.into_inner().expect("no panic holds the lock");
-    rows.sort_by_key(|r| (r.chain, r.index));
-    let mut summary = Summary::default();
-    rows.iter().for_each(|r| summary.add(r));
-    let meta = metadata(s, m.harmonics);
-    summary.files.push(output::write_cases(out, "part-00000", &rows, &meta)?);
-    summary.files.push(output::write_strobe(out, "part-00000", &rows, &meta)?);
-    summary.elapsed = start.elapsed();
-    Ok(summary)
-}
-
-/// Run a sweep scenario; with `out`, write the tables `cases`, `strobe`,
-/// `jumps` and `windows` there (it must be new or empty).
-pub fn sweep(
-    s: &Scenario,
-    out: Option<&Path>,
-    threads: usize,
-) -> Result<(SweepResult<Params>, Summary)> {
-    if let Some(dir) = out {
-        output::prepare_output_dir(dir)?;
-    }
+/// Run a sweep scenario in memory (nothing written).
+pub fn sweep(s: &Scenario, threads: usize) -> (SweepResult<Params>, Summary) {
     let start = Instant::now();
     let lines = plan::sweep_lines(s);
-    let cases: Vec<Params> = lines.iter().flat_map(|l| l.points.clone()).collect();
-    let m = model(s, &cases);
     let sw = s.sweep.as_ref().expect("a sweep scenario");
-    let result = crate::sweep::run(&m, &s.settings, &lines, sw.direction, sw.refine, threads);
+    let result = crate::sweep::run(&model(s), &s.settings, &lines, sw.direction, sw.refine, threads);
     let mut summary = Summary::default();
     result.records.iter().for_each(|r| summary.add(r));
-    if let Some(dir) = out {
-        let meta = metadata(s, m.harmonics);
-        let extra = vec![
-            Column {
-                name: "line".into(),
-                values: Values::U64(result.records.iter().map(|r| r.chain / 2).collect()),
-            },
-            Column {
-                name: "direction".into(),
-                values: Values::Str(
-                    result
-                        .records
-                        .iter()
-                        .map(|r| direction_of(r.chain).to_string())
-                        .collect(),
-                ),
-            },
-        ];
-        let part = "part-00000";
-        summary.files.push(output::write_cases_with(dir, part, extra, &result.records, &meta)?);
-        // The strobe rows of a sweep carry its line and direction too.
-        let per_sample = |r: &CaseRecord<Params>| r.strobe.len();
-        let mut strobe = vec![
-            Column {
-                name: "line".into(),
-                values: Values::U64(
-                    result
-                        .records
-                        .iter()
-                        .flat_map(|r| std::iter::repeat_n(r.chain / 2, per_sample(r)))
-                        .collect(),
-                ),
-            },
-            Column {
-                name: "direction".into(),
-                values: Values::Str(
-                    result
-                        .records
-                        .iter()
-                        .flat_map(|r| {
-                            std::iter::repeat_n(direction_of(r.chain).to_string(), per_sample(r))
-                        })
-                        .collect(),
-                ),
-            },
-        ];
-        strobe.extend(output::strobe_columns(&result.records));
-        summary.files.push(output::write_table(dir, output::STROBE, part, &strobe, &meta)?);
-        let line_name = sw.line.as_ref().map_or("", |a| a.name.as_str());
-        summary.files.push(output::write_table(
-            dir,
-            "jumps",
-            part,
-            &crate::sweep::jumps_columns(&result.jumps, line_name),
-            &meta,
-        )?);
-        summary.files.push(output::write_table(
-            dir,
-            "windows",
-            part,
-            &crate::sweep::windows_columns(&result.windows, line_name),
-            &meta,
-        )?);
-    }
     summary.elapsed = start.elapsed();
-    Ok((result, summary))
+    (result, summary)
+}
+
+/// `line` and `direction` columns, `per(r)` rows for each record.
+fn line_columns(records: &[CaseRecord<Params>], per: impl Fn(&CaseRecord<Params>) -> usize) -> Vec<Column> {
+    let rep = |f: &dyn Fn(&CaseRecord<Params>) -> u64| -> Vec<u64> {
+        records.iter().flat_map(|r| std::iter::repeat_n(f(r), per(r))).collect()
+    };
+    vec![
+        Column {
+            name: "line".into(),
+            values: Values::U64(rep(&|r| r.chain / 2)),
+        },
+        Column {
+            name: "direction".into(),
+            values: Values::Str(
+                records
+                    .iter()
+                    .flat_map(|r| std::iter::repeat_n(direction_of(r.chain).to_string(), per(r)))
+                    .collect(),
+            ),
+        },
+    ]
+}
+
+/// Write one part of a sweep map's tables `cases`, `strobe`, `jumps`,
+/// `windows`; returns the files.
+pub fn write_sweep_part(
+    dir: &Path,
+    part: &str,
+    s: &Scenario,
+    records: &[CaseRecord<Params>],
+    jumps: &[JumpRow],
+    windows: &[WindowRow],
+) -> Result<Vec<PathBuf>> {
+    let meta = metadata(s);
+    let line_name = s
+        .sweep
+        .as_ref()
+        .and_then(|sw| sw.line.as_ref())
+        .map_or("", |a| a.name.as_str());
+    let mut strobe = line_columns(records, |r| r.strobe.len());
+    strobe.extend(output::strobe_columns(records));
+    Ok(vec![
+        output::write_cases_with(dir, part, line_columns(records, |_| 1), records, &meta)?,
+        output::write_table(dir, output::STROBE, part, &strobe, &meta)?,
+        output::write_table(dir, "jumps", part, &crate::sweep::jumps_columns(jumps, line_name), &meta)?,
+        output::write_table(dir, "windows", part, &crate::sweep::windows_columns(windows, line_name), &meta)?,
+    ])
+}
+
+/// Write one part of a grid's tables `cases`, `strobe`; returns the files.
+pub fn write_grid_part(dir: &Path, part: &str, s: &Scenario, records: &[CaseRecord<Params>]) -> Result<Vec<PathBuf>> {
+    let meta = metadata(s);
+    Ok(vec![
+        output::write_cases(dir, part, records, &meta)?,
+        output::write_strobe(dir, part, records, &meta)?,
+    ])
+}
+
+/// Time a small sample of the scenario's cases (every lane of every thread
+/// busy once); returns (cases, seconds).
+pub fn calibrate(s: &Scenario, threads: usize) -> (usize, f64) {
+    let threads = if threads == 0 { rayon::current_num_threads() } else { threads };
+    let n = (threads * crate::lanes::WIDTH).min(s.cases().max(1));
+    let all: Vec<Params> = match &s.sweep {
+        Some(_) => plan::sweep_lines(s).into_iter().flat_map(|l| l.points).collect(),
+        None => Vec::new(),
+    };
+    let total = if s.sweep.is_some() { all.len() } else { s.cases() };
+    let chains: Vec<Chain<Params>> = (0..n)
+        .map(|k| {
+            // Spread the sample evenly over the cases.
+            let i = k * total / n;
+            let p = if s.sweep.is_some() { all[i].clone() } else { plan::grid_case(s, i) };
+            Chain {
+                id: k as u64,
+                points: vec![p],
+                start: s.start,
+            }
+        })
+        .collect();
+    let t = Instant::now();
+    run::collect::<crate::lanes::Wide, _>(&model(s), &s.settings, &chains, threads);
+    (n, t.elapsed().as_secs_f64())
 }

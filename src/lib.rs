@@ -25,10 +25,12 @@
 //! ```
 #![forbid(unsafe_code)]
 
+pub mod basin;
 pub mod detect;
 pub mod error;
 pub mod integrator;
 pub mod job;
+pub mod manifest;
 pub mod lanes;
 pub mod model;
 pub mod observe;
@@ -37,7 +39,9 @@ pub mod output;
 pub mod plan;
 pub mod record;
 pub mod run;
+pub mod scan;
 pub mod scenario;
 pub mod scenario_file;
 pub mod sweep;
+pub mod trace;
 pub mod zoo;

@@ -1,9 +1,15 @@
 //! The `gearscan` command: parse → validate → plan → run → write → report.
 
 mod cli;
+mod progress;
 mod report;
 
+use std::path::Path;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::Context;
+use gearscan::scenario::Scenario;
 
 use clap::Parser;
 use cli::{Cli, Command};
@@ -28,29 +34,91 @@ fn run() -> anyhow::Result<()> {
         Command::Grid(a) => {
             let s = a.scenario()?;
             let out = a.out.clone().unwrap_or_else(|| report::default_out("grid"));
-            eprintln!("gearscan grid: {} cases → {}", s.cases(), out.display());
-            let summary = gearscan::job::grid(&s, &out, a.case.threads)?;
-            report::summary("grid", &summary, &out);
-            Ok(())
+            write_run("grid", &s, &out, a.case.threads, &a.run)
         }
         Command::Sweep(a) => {
             let s = a.scenario()?;
-            let (result, summary) = gearscan::job::sweep(&s, a.out.as_deref(), a.case.threads)?;
-            report::sweep(&s, &result, &summary, a.out.as_deref());
-            Ok(())
+            match &a.out {
+                Some(out) => write_run("sweep", &s, out, a.case.threads, &a.run),
+                None => {
+                    let (result, summary) = gearscan::job::sweep(&s, a.case.threads);
+                    report::sweep(&s, &result.jumps, &result.windows, &summary, result.refine_cases, None);
+                    Ok(())
+                }
+            }
         }
         Command::Scan(a) => {
             let s = a.scenario()?;
             let out = a.out.clone().unwrap_or_else(|| report::default_out("scan"));
-            eprintln!("gearscan scan `{}`: {} cases → {}", s.name, s.cases(), out.display());
-            let (result, summary) = gearscan::job::sweep(&s, Some(&out), a.case.threads)?;
-            report::scan(&result, &summary);
-            report::summary("scan", &summary, &out);
+            write_run("scan", &s, &out, a.case.threads, &a.run)
+        }
+        Command::Status(a) => report::status(&a.dir),
+        Command::Presets(a) => report::presets(a.name.as_deref()),
+        Command::Basin(a) => {
+            let (s, spec) = a.scenario()?;
+            let out = a.out.clone().unwrap_or_else(|| report::default_out("basin"));
+            report::basin_start(&spec, &out);
+            let result = gearscan::basin::job(&s, &spec, &out, a.case.threads)?;
+            report::basin(&result, &out);
             Ok(())
         }
-        Command::Presets(a) => report::presets(a.name.as_deref()),
+        Command::Bifurcation(a) => {
+            let s = a.scenario()?;
+            let out = a.out.clone().unwrap_or_else(|| report::default_out("bifurcation"));
+            gearscan::output::prepare_output_dir(&out)?;
+            let (r, summary) = gearscan::job::sweep(&s, a.case.threads);
+            let files = gearscan::job::write_sweep_part(&out, "part-00000", &s, &r.records, &r.jumps, &r.windows)?;
+            report::bifurcation(&r, &summary, &files);
+            Ok(())
+        }
+        Command::Trace(a) => {
+            let (s, window) = a.scenario()?;
+            let out = a.out.clone().unwrap_or_else(|| report::default_out("trace"));
+            let result = gearscan::trace::job(&s, window, &out)?;
+            report::trace(&result, &out);
+            Ok(())
+        }
     }
 }
+
+/// Set by Ctrl-C or SIGTERM: runs stop at their next check.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// A run into a directory: chunked, resumable, shardable, interruptible.
+fn write_run(what: &str, s: &Scenario, out: &Path, threads: usize, flags: &cli::RunFlags) -> anyhow::Result<()> {
+    let shard = flags.shard()?;
+    if flags.dry_run {
+        return report::dry_run(s, shard, threads);
+    }
+    ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::Relaxed) {
+            // A second signal: stop now; the directory is consistent anyway.
+            std::process::exit(130);
+        }
+    })
+    .context("installing the signal handler")?;
+    let title = format!("{what} `{}` → {}", s.name, out.display());
+    let progress = progress::Progress::new(flags.quiet, title);
+    let o = gearscan::scan::Options {
+        threads,
+        resume: flags.resume,
+        shard,
+        stop: &STOP,
+        progress: &|e| progress.report(e),
+    };
+    let outcome = gearscan::scan::run(s, out, &o)?;
+    progress.finish();
+    report::outcome(what, s, &outcome, out, shard, flags.quiet);
+    if outcome.interrupted {
+        return Err(Interrupted(report::resume_command(out, shard)).into());
+    }
+    Ok(())
+}
+
+/// A run stopped by a signal, with the command that resumes it.
+#[derive(Debug, thiserror::Error)]
+#[error("interrupted: finished chunks are kept; resume with `{0}`")]
+struct Interrupted(String);
 
 /// The flags, or a one-line error (clap's own messages span several lines);
 /// `--help` and `--version` print and exit as usual.
@@ -81,6 +149,9 @@ fn exit_code(e: &anyhow::Error) -> u8 {
     use gearscan::error::Error;
     if e.is::<BadFlags>() {
         return 2;
+    }
+    if e.is::<Interrupted>() {
+        return 130;
     }
     match e.downcast_ref::<Error>() {
         Some(Error::Write { .. }) | None => 1,

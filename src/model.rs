@@ -322,6 +322,26 @@ impl Gear {
         }
     }
 
+    /// The STE e and e′ of case `p` at in-period time τ ∈ [−T/2, T/2] (τ = 0
+    /// at the strobe times), for outputs such as [`crate::trace`]: the sine
+    /// STE's Fourier sum, or the parabolic `e = −a s²` with `s = ωτ/N_p`
+    /// (at τ = T/2 its e′ is the value before the mesh-cycle jump, at −T/2
+    /// the one after). Scalar; the integrator uses the lane version.
+    pub fn ste_value(&self, p: &Params, tau: f64) -> (f64, f64) {
+        match self.ste {
+            Ste::Parabolic => {
+                let w_np = p.omega / p.n_p;
+                let s = w_np * tau;
+                (-p.a * s * s, -2.0 * p.a * w_np * s)
+            }
+            Ste::Sine => p.e_r.iter().enumerate().fold((p.e_0, 0.0), |(e, ed), (j, h)| {
+                let jw = (j + 1) as f64 * p.omega;
+                let th = jw * tau + h.phase;
+                (e + h.amp * th.cos(), ed - jw * h.amp * th.sin())
+            }),
+        }
+    }
+
     /// STE e, e′, e″ at in-period time τ for a lane set (cos θ, sin θ given).
     #[inline(always)]
     fn ste<R: Real>(&self, l: &GearLanes<R>, tau: R, c1: R, s1: R, hs: &[(R, R)]) -> (R, R, R) {

@@ -27,17 +27,53 @@ pub fn grid_cases(s: &Scenario) -> Vec<Params> {
     cases
 }
 
+/// Grid case number `i` (row-major, first axis slowest), without building
+/// the others.
+pub fn grid_case(s: &Scenario, mut i: usize) -> Params {
+    let mut p = s.params.clone();
+    for axis in s.axes.iter().rev() {
+        let n = axis.range.count;
+        let values = axis.range.values();
+        p.set(&axis.name, values[i % n]).expect("axes are validated");
+        i /= n;
+    }
+    p
+}
+
 /// One single-case chain per grid point.
 pub fn grid_chains(s: &Scenario) -> Vec<Chain<Params>> {
-    grid_cases(s)
-        .into_iter()
-        .enumerate()
-        .map(|(i, p)| Chain {
+    grid_chunk_chains(s, 0..s.cases())
+}
+
+/// The single-case chains of grid cases `range`.
+pub fn grid_chunk_chains(s: &Scenario, range: std::ops::Range<usize>) -> Vec<Chain<Params>> {
+    range
+        .map(|i| Chain {
             id: i as u64,
-            points: vec![p],
+            points: vec![grid_case(s, i)],
             start: s.start,
         })
         .collect()
+}
+
+/// The chunks of a scenario's work: ranges of line indices (sweep maps) or
+/// of case indices (grids), in id order.
+pub fn chunks(s: &Scenario) -> Vec<std::ops::Range<usize>> {
+    let (n, size) = match &s.sweep {
+        Some(sw) => (sw.line.as_ref().map_or(1, |a| a.range.count), s.chunk_size.unwrap_or(1)),
+        None => (s.cases(), s.chunk_size.unwrap_or(256)),
+    };
+    (0..n.div_ceil(size)).map(|c| c * size..((c + 1) * size).min(n)).collect()
+}
+
+/// Highest harmonic any case of the scenario can have.
+pub fn harmonics(s: &Scenario) -> usize {
+    let mut p = s.params.clone();
+    let axes = s.axes.iter().chain(s.sweep.iter().flat_map(|sw| sw.line.iter()));
+    for a in axes {
+        p.set(&a.name, a.range.stop).expect("axes are validated");
+    }
+    p.harmonics()
 }
 
 /// The lines of a sweep scenario: one per value of the line parameter (one
@@ -90,5 +126,10 @@ mod tests {
         assert_eq!((c[2].points[0].f_p, c[2].points[0].omega), (1.0, 0.3));
         assert_eq!((c[3].points[0].f_p, c[3].points[0].omega), (2.0, 0.1));
         assert_eq!(c[5].id, 5);
+        for (i, ch) in c.iter().enumerate() {
+            assert_eq!(grid_case(&s, i), ch.points[0]);
+        }
+        s.chunk_size = Some(4);
+        assert_eq!(chunks(&s), vec![0..4, 4..6]);
     }
 }

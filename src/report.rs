@@ -94,13 +94,22 @@ pub fn summary(what: &str, s: &Summary, out: &Path) {
     println!("status:  {}", counts(&s.by_status));
     println!("class:   {}", counts(&s.by_class));
     println!("regime:  {}", counts(&s.by_regime));
-    println!("tables in {}:", out.display());
-    for f in &s.files {
-        println!("  {}", f.display());
-    }
+    let mut tables: Vec<String> = s
+        .files
+        .iter()
+        .filter_map(|f| f.parent()?.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .collect();
+    tables.sort();
+    tables.dedup();
+    println!(
+        "tables in {}: {} ({} files written)",
+        out.display(),
+        tables.join(", "),
+        s.files.len()
+    );
 }
 
-use gearscan::sweep::{JumpRow, SweepResult, WindowRow};
+use gearscan::sweep::{JumpRow, WindowRow};
 
 fn side(s: &gearscan::sweep::Side) -> String {
     format!("{:>9.4} {:>3} {:<12} {}", s.x_rms, s.period, s.regime, s.class)
@@ -153,38 +162,137 @@ pub fn windows_table(param: &str, windows: &[WindowRow]) {
 }
 
 /// Print a sweep's jumps and windows.
-pub fn sweep(s: &Scenario, r: &SweepResult<Params>, summary: &Summary, out: Option<&Path>) {
+pub fn sweep(
+    s: &Scenario,
+    jumps: &[JumpRow],
+    windows: &[WindowRow],
+    summary: &Summary,
+    refine_cases: usize,
+    out: Option<&Path>,
+) {
     let param = s
         .sweep
         .as_ref()
         .and_then(|sw| sw.line.as_ref())
         .map_or("", |a| a.name.as_str());
-    println!("jumps ({}):", r.jumps.len());
-    jumps_table(param, &r.jumps);
-    println!("\ncoexistence windows ({}):", r.windows.len());
-    windows_table(param, &r.windows);
+    println!("jumps ({}):", jumps.len());
+    jumps_table(param, jumps);
+    println!("\ncoexistence windows ({}):", windows.len());
+    windows_table(param, windows);
     println!(
         "\n{} cases (+{} to refine jumps) in {:.2} s ({:.0} cases/s)",
         summary.cases,
-        r.refine_cases,
+        refine_cases,
         summary.elapsed.as_secs_f64(),
-        (summary.cases + r.refine_cases) as f64 / summary.elapsed.as_secs_f64().max(1e-9)
+        (summary.cases + refine_cases) as f64 / summary.elapsed.as_secs_f64().max(1e-9)
     );
     if let Some(dir) = out {
         println!("tables in {}", dir.display());
     }
 }
 
-/// The scan's jump and window counts.
-pub fn scan(r: &SweepResult<Params>, _summary: &Summary) {
+/// The command that resumes a run into `out`.
+pub fn resume_command(out: &Path, (i, n): (usize, usize)) -> String {
+    let args: Vec<String> = std::env::args().collect();
+    let mut cmd: Vec<String> = args.iter().filter(|a| *a != "--resume").cloned().collect();
+    if !args.iter().any(|a| a == "--out" || a.starts_with("--out=")) {
+        cmd.push("--out".into());
+        cmd.push(out.display().to_string());
+    }
+    if n > 1 && !args.iter().any(|a| a.starts_with("--shard")) {
+        cmd.push(format!("--shard {i}/{n}"));
+    }
+    cmd.push("--resume".into());
+    cmd.join(" ")
+}
+
+/// Print what a run into a directory did.
+pub fn outcome(what: &str, s: &Scenario, o: &gearscan::scan::Outcome, out: &Path, shard: (usize, usize), quiet: bool) {
+    if quiet {
+        return;
+    }
+    if o.interrupted {
+        println!(
+            "chunks: {} written now, {} of {} finished",
+            o.chunks_written, o.chunks_finished, o.chunks_total
+        );
+        return;
+    }
+    if what == "sweep" {
+        sweep(s, &o.jumps, &o.windows, &o.summary, o.refine_cases, Some(out));
+        return;
+    }
+    if s.sweep.is_some() {
+        println!(
+            "jumps: {} ({} up, {} down)   coexistence windows: {}   refinement cases: {}",
+            o.jumps.len(),
+            o.jumps.iter().filter(|j| j.direction == "up").count(),
+            o.jumps.iter().filter(|j| j.direction == "down").count(),
+            o.windows.len(),
+            o.refine_cases
+        );
+    }
+    summary(what, &o.summary, out);
+    let shard_note = if shard.1 > 1 {
+        format!(" (this was shard {}/{})", shard.0, shard.1)
+    } else {
+        String::new()
+    };
     println!(
-        "jumps: {} ({} up, {} down)   coexistence windows: {}   refinement cases: {}",
-        r.jumps.len(),
-        r.jumps.iter().filter(|j| j.direction == "up").count(),
-        r.jumps.iter().filter(|j| j.direction == "down").count(),
-        r.windows.len(),
-        r.refine_cases
+        "chunks: {} written now, {} of {} finished{shard_note}",
+        o.chunks_written, o.chunks_finished, o.chunks_total
     );
+}
+
+/// `gearscan status DIR`.
+pub fn status(dir: &Path) -> anyhow::Result<()> {
+    let st = gearscan::manifest::status(dir)?;
+    let total = st.info.chunks;
+    println!(
+        "scan `{}` (fingerprint {}), {} cases in {} chunks",
+        st.info.scenario.name, st.info.fingerprint, st.info.cases, total
+    );
+    for m in &st.manifests {
+        let mine = gearscan::scan::shard_chunks(total, (m.shard, m.shards)).len();
+        println!("  shard {}/{}: {} of {} chunks finished", m.shard, m.shards, m.finished.len(), mine);
+    }
+    let pct = 100.0 * st.finished.len() as f64 / total.max(1) as f64;
+    println!(
+        "finished: {} of {} chunks ({pct:.1}%){}",
+        st.finished.len(),
+        total,
+        if st.finished.len() == total { ": complete" } else { "" }
+    );
+    Ok(())
+}
+
+/// `--dry-run`: the plan and an estimated run time from a short calibration.
+pub fn dry_run(s: &Scenario, shard: (usize, usize), threads: usize) -> anyhow::Result<()> {
+    let chunks = gearscan::plan::chunks(s);
+    let mine = gearscan::scan::shard_chunks(chunks.len(), shard).len();
+    let cases = s.cases();
+    let my_cases = (cases as f64 * mine as f64 / chunks.len().max(1) as f64).round() as usize;
+    let (n, secs) = gearscan::job::calibrate(s, threads);
+    let rate = n as f64 / secs.max(1e-9);
+    println!("scenario `{}`: {cases} cases in {} chunks", s.name, chunks.len());
+    if shard.1 > 1 {
+        println!("shard {}/{}: {mine} chunks, about {my_cases} cases", shard.0, shard.1);
+    }
+    println!(
+        "calibration: {n} cases in {secs:.2} s ({rate:.0} cases/s); estimated run time {} (plus jump refinement)",
+        human(my_cases as f64 / rate)
+    );
+    Ok(())
+}
+
+fn human(secs: f64) -> String {
+    if secs < 120.0 {
+        format!("{secs:.0} s")
+    } else if secs < 7200.0 {
+        format!("{:.0} min", secs / 60.0)
+    } else {
+        format!("{:.1} h", secs / 3600.0)
+    }
 }
 
 /// List the presets, or print one as TOML.
@@ -204,4 +312,146 @@ pub fn presets(name: Option<&str>) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The line `gearscan basin` prints before it starts.
+pub fn basin_start(spec: &gearscan::basin::Spec, out: &Path) {
+    let (nx, nv) = spec.counts();
+    let omega = if spec.omega.count == 1 {
+        format!("ω = {}", spec.omega.start)
+    } else {
+        format!("ω = {}:{}:{}", spec.omega.start, spec.omega.stop, spec.omega.count)
+    };
+    let sized = if spec.x0.is_some() && spec.v0.is_some() { "" } else { " (sized to the response)" };
+    eprintln!(
+        "gearscan basin: {omega}, {nx} × {nv} initial conditions{sized} → {}",
+        out.display()
+    );
+}
+
+/// The attractors of a basin run with their basin fractions, and timing.
+pub fn basin(r: &gearscan::basin::BasinResult, out: &Path) {
+    let secs = r.elapsed.as_secs_f64().max(1e-9);
+    let g = &r.grid;
+    println!(
+        "basin: {} initial conditions ({} cases with settling rounds and representatives) in {:.2} s \
+         ({:.0} initial conditions/s, {:.0} cases/s)",
+        r.ics(),
+        r.cases(),
+        secs,
+        r.ics() as f64 / secs,
+        r.cases() as f64 / secs
+    );
+    println!(
+        "grid: x0 ∈ [{:.4}, {:.4}] × {}, v0 ∈ [{:.4}, {:.4}] × {}",
+        g.x0.start, g.x0.stop, g.x0.count, g.v0.start, g.v0.stop, g.v0.count
+    );
+    println!(
+        "{:>8} {:>5} {:>6} {:<14} {:<13} {:>9} {:>9} {:>9} {:>8}",
+        "ω", "label", "period", "class", "regime", "x_rms", "lyap_1", "fraction", "count"
+    );
+    for b in &r.basins {
+        for a in &b.attractors {
+            println!(
+                "{:>8.4} {:>5} {:>6} {:<14} {:<13} {:>9.4} {:>9.4} {:>9.4} {:>8}",
+                b.params.omega,
+                a.label,
+                a.period,
+                a.record.class.as_str(),
+                a.record.regime.as_str(),
+                a.record.x_rms,
+                a.record.lyap_1,
+                b.fraction(a.label),
+                a.count
+            );
+        }
+        let u = b.unsettled();
+        if u > 0 {
+            println!(
+                "{:>8.4} {:>5} {:>6} {:<14} {:<13} {:>9} {:>9} {:>9.4} {:>8}",
+                b.params.omega,
+                -1,
+                "",
+                "(not settled)",
+                "",
+                "",
+                "",
+                b.fraction(-1),
+                u
+            );
+        }
+    }
+    println!("tables in {}:", out.display());
+    for f in &r.files {
+        println!("  {}", f.display());
+    }
+}
+
+/// Where the period (or class) changes along each sweep of a bifurcation
+/// map, then its size and timing.
+pub fn bifurcation(r: &gearscan::sweep::SweepResult<Params>, summary: &Summary, files: &[PathBuf]) {
+    use gearscan::basin::{TOL, period_of};
+    println!("period changes along the sweeps:");
+    println!("{:<5} {:>9}   {:>9}  {:>8}  class", "dir", "ω before", "ω after", "period");
+    let mut changes = 0;
+    for chain in r.records.chunk_by(|a, b| a.chain == b.chain) {
+        for w in chain.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            let (pa, pb) = (period_of(a, TOL), period_of(b, TOL));
+            if pa != pb || a.class != b.class || a.status != b.status {
+                changes += 1;
+                println!(
+                    "{:<5} {:>9.4} → {:>9.4}  {:>3} → {:<3} {} → {}",
+                    gearscan::sweep::direction_of(a.chain),
+                    a.params.omega,
+                    b.params.omega,
+                    pa,
+                    pb,
+                    a.class.as_str(),
+                    b.class.as_str()
+                );
+            }
+        }
+    }
+    if changes == 0 {
+        println!("(none)");
+    }
+    println!(
+        "\nbifurcation: {} cases in {:.2} s ({:.0} cases/s); jumps {}, coexistence windows {}",
+        summary.cases,
+        summary.elapsed.as_secs_f64(),
+        summary.rate(),
+        r.jumps.len(),
+        r.windows.len()
+    );
+    println!("class:   {}", counts(&summary.by_class));
+    println!("tables (the strobe table is the diagram):");
+    for f in files {
+        println!("  {}", f.display());
+    }
+}
+
+/// One traced case: its steady state, the window, and the files.
+pub fn trace(r: &gearscan::trace::TraceResult, out: &Path) {
+    let c = &r.case;
+    let w = &r.window;
+    println!(
+        "ω = {}  status {}  class {}  period {}  x_rms {:.6}  regime {}",
+        c.params.omega, c.status, c.class, c.period, c.x_rms, c.regime
+    );
+    println!(
+        "trace: periods {}..{} ({} samples per period), {} rows, {} steps (+{} rejected), {} in {:.3} s",
+        w.first,
+        w.end,
+        w.per_period,
+        r.trace.points.len(),
+        r.trace.steps,
+        r.trace.rejected,
+        r.trace.status,
+        r.elapsed.as_secs_f64()
+    );
+    println!("tables in {}:", out.display());
+    for f in &r.files {
+        println!("  {}", f.display());
+    }
 }

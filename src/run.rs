@@ -14,7 +14,7 @@
 //! the record window, which keeps the variance free of cancellation).
 
 use std::f64::consts::PI;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use crate::detect::period::detect_period;
 use crate::detect::regime::{classify, regime};
@@ -61,7 +61,8 @@ pub struct Settings {
     pub max_period: u32,
     /// |λ₁| below this is "zero" (quasi-periodic).
     pub lyap_tol: f64,
-    /// |y| or |y′| above this is divergence.
+    /// |y| or |y′| above this many times (1 + |x_rest| + |x_start|) is
+    /// divergence (x_rest: the model's rest state).
     pub diverge_limit: f64,
     /// Steps (accepted + rejected) after which a case is stalled.
     pub max_steps: u64,
@@ -80,7 +81,7 @@ impl Default for Settings {
             period_rtol: 1e-5,
             max_period: 32,
             lyap_tol: 2e-3,
-            diverge_limit: 1e6,
+            diverge_limit: 1e3,
             max_steps: 50_000_000,
         }
     }
@@ -132,6 +133,20 @@ pub fn run_with<R: Real, M: Oscillator>(
     threads: usize,
     sink: &(dyn Fn(CaseRecord<M::Params>) + Sync),
 ) {
+    run_until::<R, M>(model, settings, chains, threads, sink, &AtomicBool::new(false));
+}
+
+/// [`run_with`] that returns early, leaving chains unfinished, once `stop`
+/// is set (checked every few thousand steps, so within milliseconds).
+/// Returns false if it stopped early.
+pub fn run_until<R: Real, M: Oscillator>(
+    model: &M,
+    settings: &Settings,
+    chains: &[Chain<M::Params>],
+    threads: usize,
+    sink: &(dyn Fn(CaseRecord<M::Params>) + Sync),
+    stop: &AtomicBool,
+) -> bool {
     let next = AtomicUsize::new(0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -143,9 +158,9 @@ pub fn run_with<R: Real, M: Oscillator>(
     let fill = chains.len().div_ceil(workers).min(R::LANES);
     let work = || {
         if settings.lyapunov {
-            Batch::<R, M, 8>::new(model, settings, chains, &next, sink).run(fill)
+            Batch::<R, M, 8>::new(model, settings, chains, &next, sink).run(fill, stop)
         } else {
-            Batch::<R, M, 4>::new(model, settings, chains, &next, sink).run(fill)
+            Batch::<R, M, 4>::new(model, settings, chains, &next, sink).run(fill, stop)
         }
     };
     pool.scope(|s| {
@@ -153,6 +168,7 @@ pub fn run_with<R: Real, M: Oscillator>(
             s.spawn(|_| work());
         }
     });
+    !stop.load(Ordering::Relaxed)
 }
 
 /// Run and collect the records in (chain, index) order.
@@ -205,6 +221,8 @@ struct Batch<'a, R: Real, M: Oscillator, const N: usize> {
     half_t: R,
     h_max: R,
     h_min: R,
+    /// Divergence bound on |y| and |y′|.
+    limit: R,
     shift: R,
     active: R::Mask,
     rec: R::Mask,
@@ -269,6 +287,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             half_t: R::splat(1.0),
             h_max: R::splat(1.0),
             h_min: z,
+            limit: R::splat(f64::INFINITY),
             shift: z,
             active: R::none(),
             rec: R::none(),
@@ -297,7 +316,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
 
     /// Fill `fill` lanes (the rest start idle), then step until every chain
     /// this batch took is done.
-    fn run(mut self, fill: usize) {
+    fn run(mut self, fill: usize, stop: &AtomicBool) {
         for i in 0..R::LANES {
             if i < fill {
                 self.take_chain(i);
@@ -306,8 +325,13 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             }
         }
         self.refresh(self.active);
+        let mut n = 0u32;
         while self.active.any() {
             self.step();
+            n = n.wrapping_add(1);
+            if n % 4096 == 0 && stop.load(Ordering::Relaxed) {
+                return;
+            }
         }
     }
 
@@ -368,7 +392,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         }
         self.steps += R::select(accept, one, zero);
         self.rejects += R::select(self.active & !accept, one, zero);
-        let lim = R::splat(self.s.diverge_limit);
+        let lim = self.limit;
         let bad = self.active
             & (!errn.finite()
                 | !self.y[0].finite()
@@ -533,7 +557,10 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         self.model.load(&mut self.lanes, i, p);
         let omega = self.model.omega(p);
         let t = 2.0 * PI / omega;
-        let (x, v) = start.unwrap_or_else(|| self.model.rest(p));
+        let rest = self.model.rest(p);
+        let (x, v) = start.unwrap_or(rest);
+        let scale = 1.0 + rest.0.abs() + rest.1.abs() + x.abs() + v.abs();
+        set(&mut self.limit, i, self.s.diverge_limit * scale);
         let (y0, y1) = self.model.to_state(p, x, v);
         let mut init = vec![y0, y1];
         if N == 8 {

@@ -166,6 +166,11 @@ pub struct Scenario {
     pub axes: Vec<Axis>,
     /// Sweeps (for `sweep` and `scan`).
     pub sweep: Option<Sweep>,
+    /// Work per output chunk: lines of a sweep map, or cases of a grid
+    /// (`None`: 1 line, 256 cases). Part of the fingerprint: chunk ids are a
+    /// pure function of the scenario.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chunk_size: Option<usize>,
 }
 
 impl Scenario {
@@ -181,6 +186,7 @@ impl Scenario {
             start: None,
             axes: Vec::new(),
             sweep: None,
+            chunk_size: None,
         })
     }
 
@@ -211,6 +217,13 @@ impl Scenario {
                     });
                 }
             }
+        }
+        if self.chunk_size == Some(0) {
+            return Err(Error::InvalidValue {
+                name: "chunk_size".into(),
+                value: "0".into(),
+                why: "a chunk holds at least one line or case".into(),
+            });
         }
         let mut axes = self.axes.clone();
         if let Some(sw) = &self.sweep {

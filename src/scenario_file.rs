@@ -53,6 +53,8 @@ struct File {
     form: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     ste: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    chunk_size: Option<usize>,
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     set: BTreeMap<String, f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -151,6 +153,7 @@ impl File {
         if let Some(t) = &self.ste {
             s.ste = t.parse()?;
         }
+        s.chunk_size = self.chunk_size;
         for (k, v) in &self.set {
             s.params.set(k, *v)?;
         }
@@ -257,6 +260,7 @@ impl File {
             params: Some(s.preset.clone()),
             form: Some(s.form.to_string()),
             ste: Some(s.ste.to_string()),
+            chunk_size: s.chunk_size,
             set,
             start: s.start.map(|(x0, v0)| StartFile { x0, v0 }),
             sweep: s.sweep.as_ref().map(|sw| SweepFile {
@@ -344,7 +348,7 @@ pub fn to_toml(s: &Scenario, description: Option<&str>) -> String {
 
 /// The built-in scenario presets: (name, description).
 pub const PRESETS: [(&str, &str); 8] = [
-    ("default", "paper-light; ω across the coexistence window and the chaotic band, five loads around f_p = 0.171, both directions"),
+    ("default", "paper-light; ω ∈ [0.6, 1] across the coexistence window and the chaotic band, eight loads f_p = 0.141 … 0.211 around 0.171, both directions"),
     ("paper", "MODEL.md's defaults (f_p = 2), one sweep over ω ∈ [0.01, 1]"),
     ("paper-light", "paper with f_p = 0.171 (mean load 0.3), one sweep over ω ∈ [0.01, 1]"),
     ("fig4a", "seed paper Fig. 4(a): relative form, sine STE, f_p = 2, ω ∈ [0.01, 1]"),
@@ -372,7 +376,7 @@ pub fn preset(name: &str) -> Result<Scenario> {
     };
     let full = "0.01:1:199";
     let (params, s) = match name {
-        "default" => ("paper-light", sweep("0.6:1:81", Some(("f_p", "0.151:0.191:5")))?),
+        "default" => ("paper-light", sweep("0.6:1:401", Some(("f_p", "0.141:0.211:8")))?),
         "paper" | "fig4a" | "fig4b" => ("paper", sweep(full, None)?),
         "paper-light" => ("paper-light", sweep(full, None)?),
         "fig5" => ("paper", sweep(full, Some(("f_p", "1:3:2")))?),

@@ -12,7 +12,10 @@ use crate::detect::windows::find_windows;
 use crate::lanes::Wide;
 use crate::oscillator::Oscillator;
 use crate::record::{CaseRecord, Class, Regime, Status};
-use crate::run::{Chain, Settings, collect};
+use std::sync::Mutex;
+use std::sync::atomic::AtomicBool;
+
+use crate::run::{Chain, Settings, collect, run_until};
 use crate::scenario::Direction;
 
 /// Tolerance of attractor comparison (relative to the orbit's size).
@@ -138,10 +141,12 @@ pub fn run<M: Oscillator>(
     threads: usize,
 ) -> SweepResult<M::Params> {
     let records = collect::<Wide, M>(model, settings, &chains(lines, direction), threads);
-    analyse(model, settings, lines, records, refine, threads)
+    analyse(model, settings, lines, records, refine, threads, &AtomicBool::new(false))
+        .expect("never stopped")
 }
 
-/// Jumps and windows of finished sweeps (`records` in (chain, index) order).
+/// Jumps and windows of finished sweeps (`records` in (chain, index) order);
+/// `None` if `stop` was set during the refinement.
 pub fn analyse<M: Oscillator>(
     model: &M,
     settings: &Settings,
@@ -149,7 +154,8 @@ pub fn analyse<M: Oscillator>(
     records: Vec<CaseRecord<M::Params>>,
     refine: Option<f64>,
     threads: usize,
-) -> SweepResult<M::Params> {
+    stop: &AtomicBool,
+) -> Option<SweepResult<M::Params>> {
     let omega = |p: &M::Params| model.omega(p);
     let value = |chain: u64| {
         lines
@@ -168,7 +174,7 @@ pub fn analyse<M: Oscillator>(
         }
     }
     let brackets = match refine {
-        Some(width) => bisect(model, settings, &found, width, threads),
+        Some(width) => bisect(model, settings, &found, width, threads, stop)?,
         None => found
             .iter()
             .map(|(_, a, b, _)| (omega(&a.params), omega(&b.params), 0))
@@ -213,12 +219,12 @@ pub fn analyse<M: Oscillator>(
             });
         }
     }
-    SweepResult {
+    Some(SweepResult {
         records,
         jumps,
         windows,
         refine_cases,
-    }
+    })
 }
 
 /// A jump found on the grid: chain id, the cases before and after, what changed.
@@ -239,7 +245,8 @@ fn bisect<M: Oscillator>(
     found: &[Found<M::Params>],
     width: f64,
     threads: usize,
-) -> Vec<(f64, f64, usize)> {
+    stop: &AtomicBool,
+) -> Option<Vec<(f64, f64, usize)>> {
     let omega = |p: &M::Params| model.omega(p);
     // (last before-branch record, ω on the after side, trials so far)
     let mut state: Vec<(CaseRecord<M::Params>, f64, usize)> = found
@@ -268,7 +275,16 @@ fn bisect<M: Oscillator>(
                 }
             })
             .collect();
-        for t in collect::<Wide, M>(model, settings, &trials, threads) {
+        let done = Mutex::new(Vec::new());
+        let finished = run_until::<Wide, M>(model, settings, &trials, threads, &|r| {
+            done.lock().expect("no panic holds the lock").push(r)
+        }, stop);
+        if !finished {
+            return None;
+        }
+        let mut done = done.into_inner().expect("no panic holds the lock");
+        done.sort_by_key(|r| r.chain);
+        for t in done {
             let k = t.chain as usize;
             let after = &found[k].2;
             let (a, hi, n) = &mut state[k];
@@ -280,10 +296,12 @@ fn bisect<M: Oscillator>(
             }
         }
     }
-    state
-        .into_iter()
-        .map(|(a, hi, n)| (omega(&a.params), hi, n))
-        .collect()
+    Some(
+        state
+            .into_iter()
+            .map(|(a, hi, n)| (omega(&a.params), hi, n))
+            .collect(),
+    )
 }
 
 use crate::output::{Column, Values};

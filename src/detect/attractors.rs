@@ -149,6 +149,60 @@ fn box_iou(a: [f64; 4], b: [f64; 4]) -> f64 {
     if u > 0.0 && u.is_finite() { i / u } else { 0.0 }
 }
 
+/// The shortest period of a periodic strobe orbit at a coarse tolerance:
+/// the last `d` points of `orbit` (one period, n points) for the smallest
+/// divisor `d` of n with `‖orbit[i] − orbit[(i + d) mod n]‖∞ ≤ tol · scale`
+/// for every i (`scale` = [`orbit_scale`] of the orbit), else the whole
+/// orbit.
+///
+/// The period detector works at a tight tolerance over a whole record
+/// window, so a case still converging onto a period-2 orbit along a
+/// negative Floquet multiplier μ (its deviation alternating in sign, so
+/// that samples 4 apart differ by |μ² − 1| and 2 apart by |μ − 1| of it)
+/// can pass as period 4 first. At the tolerance of attractor comparison the
+/// two are one orbit; reducing before comparing makes them one attractor.
+pub fn reduce_orbit(orbit: &[(f64, f64)], tol: f64) -> &[(f64, f64)] {
+    let n = orbit.len();
+    let lim = tol * orbit_scale(orbit);
+    let close = |p: (f64, f64), q: (f64, f64)| (p.0 - q.0).abs() <= lim && (p.1 - q.1).abs() <= lim;
+    (1..n)
+        .filter(|d| n % d == 0)
+        .find(|&d| (0..n).all(|i| close(orbit[i], orbit[(i + d) % n])))
+        .map_or(orbit, |d| &orbit[n - d..])
+}
+
+/// The mean point of a set of strobe samples; NaN for an empty set.
+pub fn centroid(samples: &[(f64, f64)]) -> (f64, f64) {
+    let n = samples.len() as f64;
+    let (sx, sv) = samples
+        .iter()
+        .fold((0.0, 0.0), |(a, b), &(x, v)| (a + x, b + v));
+    (sx / n, sv / n)
+}
+
+/// How far apart two attractors are, relative to their size: the distance
+/// of their centroids in the max-norm, `‖c_a − c_b‖∞`, divided by
+/// `max(orbit_scale(a), orbit_scale(b))`. Empty or non-finite sets:
+/// `f64::INFINITY`.
+///
+/// Unlike [`orbit_distance`] it compares attractors of different periods
+/// and chaotic clouds of any sampling, so it can follow one attractor from
+/// one parameter value to the next through a period doubling: the matching
+/// distance of basin continuation ([`crate::basin`]).
+///
+/// # Method
+/// The centroid distance of Attractors.jl's `MatchBySSSetDistance` default,
+/// made scale-free by [`orbit_scale`].
+pub fn centroid_distance(a: &[(f64, f64)], b: &[(f64, f64)]) -> f64 {
+    if a.is_empty() || b.is_empty() {
+        return f64::INFINITY;
+    }
+    let (ca, cb) = (centroid(a), centroid(b));
+    let d = (ca.0 - cb.0).abs().max((ca.1 - cb.1).abs());
+    let r = d / orbit_scale(a).max(orbit_scale(b));
+    if r.is_finite() { r } else { f64::INFINITY }
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;

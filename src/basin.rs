@@ -1,0 +1,939 @@
+//! Basins of attraction: which attractor each initial condition of a grid
+//! settles on, and how the attractors continue across a range of ω
+//! (`gearscan basin`).
+//!
+//! Every initial condition (x0, x0′) at phase 0 is one single-case
+//! [`Chain`]; all of them run side by side in lanes ([`crate::run`]). A case
+//! that has not settled after one round (transient + record) continues from
+//! where it stopped for another round, up to [`Options::rounds`]. Settled
+//! cases are then labelled by matching their strobe orbits ([`label`]), each
+//! attractor's first initial condition is run once more to observe it
+//! ([`Attractor::record`]), and over a range of ω the labels are carried
+//! from one value to the next ([`continue_labels`]).
+//!
+//! [`basin`] works for any [`Oscillator`] (the tests use the Duffing
+//! oscillator of [`crate::zoo`]); [`job`] runs a gear [`Scenario`] and
+//! writes the tables `basins` and `attractors`.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+
+use crate::detect::attractors::{
+    centroid_distance, orbit_distance, orbit_scale, reduce_orbit, same_attractor,
+};
+use crate::error::{Error, Result};
+use crate::lanes::Wide;
+use crate::model::{Gear, Params};
+use crate::oscillator::Oscillator;
+use crate::output::{self, Column, Values};
+use crate::record::{CaseRecord, Class, Status};
+use crate::run::{Chain, Periods, Settings, collect};
+use crate::scenario::{MAX_CASES, Range, Scenario};
+
+/// Transient periods of one settling round, unless `--transient` is given.
+pub const TRANSIENT: u32 = 50;
+/// Recorded periods of one settling round, unless `--record` is given:
+/// enough to detect periods up to 16.
+pub const RECORD: u32 = 32;
+/// Settling rounds: a case not periodic after a round continues from where
+/// it stopped, up to this many rounds in all.
+pub const ROUNDS: u32 = 4;
+/// Periods recorded when an attractor's representative is observed: long
+/// enough that a chaotic attractor's box and x_rms are its own, not a
+/// sample's.
+pub const OBSERVE_RECORD: u32 = 400;
+/// Tolerance of attractor matching, relative to the orbit's size (as
+/// [`crate::sweep::ATTRACTOR_TOL`]).
+pub const TOL: f64 = 1e-3;
+/// Largest relative centroid distance at which an attractor at one ω
+/// continues one at the previous ω ([`continue_labels`]).
+pub const MATCH_TOL: f64 = 0.1;
+/// Points per axis of the default grid for one ω.
+pub const GRID_POINTS: usize = 100;
+/// Points per axis of the default grid for a range of ω.
+pub const RANGE_GRID_POINTS: usize = 40;
+/// The label of an initial condition that did not settle.
+pub const UNSETTLED: i64 = -1;
+
+/// A rectangular grid of initial conditions (x0, x0′) at phase 0, in
+/// row-major order: index `ix · v0.count + iv`, x0 varying slowest.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct IcGrid {
+    pub x0: Range,
+    pub v0: Range,
+}
+
+impl IcGrid {
+    /// Number of initial conditions.
+    pub fn len(&self) -> usize {
+        self.x0.count * self.v0.count
+    }
+
+    /// True for a grid without points (ranges never are).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The initial conditions in index order.
+    pub fn points(&self) -> Vec<(f64, f64)> {
+        let vs = self.v0.values();
+        self.x0
+            .values()
+            .into_iter()
+            .flat_map(|x| vs.iter().map(move |&v| (x, v)))
+            .collect()
+    }
+
+    /// (ix, iv) of index `i`.
+    pub fn cell(&self, i: usize) -> (usize, usize) {
+        (i / self.v0.count, i % self.v0.count)
+    }
+}
+
+/// How the initial conditions of a basin are integrated and judged.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Options {
+    /// One settling round (its transient and record). Lyapunov exponents, if
+    /// on, are computed only in the last round and for the representatives.
+    pub settings: Settings,
+    /// Settling rounds in all (at least 1).
+    pub rounds: u32,
+    /// Tolerance of attractor matching ([`same_attractor`]).
+    pub tol: f64,
+    /// Continuation threshold ([`continue_labels`]).
+    pub match_tol: f64,
+    /// Periods recorded when a representative is observed.
+    pub observe_record: u32,
+}
+
+impl Options {
+    /// The defaults of this module on `settings` (tolerances, Lyapunov
+    /// switch), with a [`TRANSIENT`] + [`RECORD`] round.
+    pub fn new(settings: &Settings) -> Self {
+        Options {
+            settings: Settings {
+                transient: Periods::Fixed(TRANSIENT),
+                record: Periods::Fixed(RECORD),
+                ..settings.clone()
+            },
+            rounds: ROUNDS,
+            tol: TOL,
+            match_tol: MATCH_TOL,
+            observe_record: OBSERVE_RECORD,
+        }
+    }
+}
+
+/// What one initial condition settled on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome {
+    /// Attractor label (from 1), or [`UNSETTLED`].
+    pub label: i64,
+    /// Period of its last round ([`period_of`]; 0: not periodic).
+    pub period: u32,
+    pub class: Class,
+    pub status: Status,
+    /// x_rms of its last round.
+    pub x_rms: f64,
+    /// Forcing periods integrated over all rounds.
+    pub periods: u32,
+    /// Rounds it took.
+    pub rounds: u32,
+}
+
+/// One attractor of a basin.
+#[derive(Clone, Debug)]
+pub struct Attractor<P> {
+    pub label: i64,
+    /// Its period (0: not periodic), as matched ([`period_of`]).
+    pub period: u32,
+    /// Initial conditions that settled on it.
+    pub count: usize,
+    /// Index of its first initial condition (its representative).
+    pub ic: usize,
+    /// The representative observed once more from its settled state: one
+    /// round's transient, then max([`Options::observe_record`], the round's
+    /// record) periods, with Lyapunov exponents if the settings have them on.
+    pub record: CaseRecord<P>,
+    /// The strobe orbit ([`attractor_orbit`]): one period's samples for a
+    /// periodic attractor, every recorded sample otherwise.
+    pub orbit: Vec<(f64, f64)>,
+}
+
+/// The basins of one parameter point.
+#[derive(Clone, Debug)]
+pub struct Basin<P> {
+    pub params: P,
+    /// One per initial condition, in the order given.
+    pub outcomes: Vec<Outcome>,
+    /// In label order.
+    pub attractors: Vec<Attractor<P>>,
+    /// Cases integrated (every round of every initial condition, and the
+    /// representatives).
+    pub cases: usize,
+}
+
+impl<P> Basin<P> {
+    /// Initial conditions that did not settle (label [`UNSETTLED`]).
+    pub fn unsettled(&self) -> usize {
+        self.outcomes
+            .iter()
+            .filter(|o| o.label == UNSETTLED)
+            .count()
+    }
+
+    /// Fraction of all initial conditions on attractor `label`.
+    pub fn fraction(&self, label: i64) -> f64 {
+        let n = self.outcomes.iter().filter(|o| o.label == label).count();
+        n as f64 / self.outcomes.len().max(1) as f64
+    }
+}
+
+/// The strobe orbit an attractor is known by: for a periodic record its
+/// last period, reduced to its shortest period at tolerance `tol`
+/// ([`reduce_orbit`]); otherwise every sample.
+pub fn attractor_orbit<P>(r: &CaseRecord<P>, tol: f64) -> Vec<(f64, f64)> {
+    let n = r.period as usize;
+    if n > 0 && r.strobe.len() >= n {
+        reduce_orbit(&r.strobe[r.strobe.len() - n..], tol).to_vec()
+    } else {
+        r.strobe.clone()
+    }
+}
+
+/// The period of a record's attractor: the length of its reduced orbit
+/// ([`attractor_orbit`]) when periodic, else 0.
+pub fn period_of<P>(r: &CaseRecord<P>, tol: f64) -> u32 {
+    if r.period > 0 {
+        attractor_orbit(r, tol).len() as u32
+    } else {
+        0
+    }
+}
+
+/// Whether two settled records with orbits `oa`, `ob` ([`attractor_orbit`])
+/// are one attractor (see [`label`]).
+fn same<P>(a: &CaseRecord<P>, oa: &[(f64, f64)], b: &CaseRecord<P>, ob: &[(f64, f64)], tol: f64) -> bool {
+    match (a.period > 0, b.period > 0) {
+        (true, true) => {
+            oa.len() == ob.len()
+                && orbit_distance(oa, ob) <= tol * orbit_scale(oa).max(orbit_scale(ob))
+        }
+        (false, false) => same_attractor(a, b, tol),
+        _ => false,
+    }
+}
+
+/// Whether a record has settled on something that can be labelled: `ok` and
+/// periodic, or `ok` and chaotic, quasi-periodic or aperiodic (Lyapunov
+/// exponents off). Unconverged, diverged and stalled cases have not.
+pub fn settled<P>(r: &CaseRecord<P>) -> bool {
+    r.status == Status::Ok
+        && (r.period > 0
+            || matches!(
+                r.class,
+                Class::Chaotic | Class::QuasiPeriodic | Class::Aperiodic
+            ))
+}
+
+/// Attractor labels of `records` (one per initial condition, in their
+/// order) and the index of each label's first record.
+///
+/// Returns `(labels, first)` with `labels[i]` ∈ {[`UNSETTLED`], 1, 2, …} and
+/// `first[l − 1]` the first record labelled `l`.
+///
+/// # Method
+/// In record order, each [`settled`] record is compared with the first
+/// record of every label so far, in label order, at relative tolerance
+/// `tol`. Periodic records are compared by their orbits
+/// ([`attractor_orbit`]: the last period, reduced to its shortest period at
+/// `tol`): they match when the orbits have the same length and agree point
+/// by point up to a cyclic shift within `tol · scale` ([`orbit_distance`]),
+/// so the n phases of a period-n orbit are one attractor. Non-periodic
+/// records match as in [`same_attractor`]: the boxes their strobe samples
+/// fill overlap (IoU ≥ 0.5) and their x_rms agree within 5 %. A periodic
+/// and a non-periodic record never match. It takes the first label that matches, or
+/// opens a new one. Labels are thus numbered by first appearance, which
+/// makes them a function of the records alone: the same for any thread
+/// count or lane width.
+pub fn label<P>(records: &[CaseRecord<P>], tol: f64) -> (Vec<i64>, Vec<usize>) {
+    let mut first: Vec<(usize, Vec<(f64, f64)>)> = Vec::new();
+    let labels = records
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            if !settled(r) {
+                return UNSETTLED;
+            }
+            let o = attractor_orbit(r, tol);
+            match first
+                .iter()
+                .position(|(f, of)| same(&records[*f], of, r, &o, tol))
+            {
+                Some(k) => k as i64 + 1,
+                None => {
+                    first.push((i, o));
+                    first.len() as i64
+                }
+            }
+        })
+        .collect();
+    (labels, first.into_iter().map(|f| f.0).collect())
+}
+
+/// The basins of `starts` (initial (x, x′) at phase 0) at the parameters
+/// `p`, on `threads` threads (0: all cores).
+///
+/// Returns one [`Outcome`] per start, in order, and the attractors in label
+/// order. No case aborts the run: a start that diverges, stalls or has not
+/// settled after the last round is labelled [`UNSETTLED`].
+///
+/// # Method
+/// Rounds: every start runs one round of `opts.settings` (transient, then
+/// record) as a one-case chain; starts that are `ok` but not periodic
+/// continue from their final state at phase 0 for another round, up to
+/// `opts.rounds` rounds (Lyapunov exponents on, if the settings have them,
+/// only in the last round, where they tell chaotic from unconverged). A
+/// case's final round is then labelled by [`label`], and each attractor's
+/// first start is observed once more from its settled state.
+pub fn basin<M: Oscillator>(
+    model: &M,
+    opts: &Options,
+    p: &M::Params,
+    starts: &[(f64, f64)],
+    threads: usize,
+) -> Basin<M::Params> {
+    let rounds = opts.rounds.max(1);
+    let mut from = starts.to_vec();
+    let mut spent = vec![(0u32, 0u32); starts.len()];
+    let mut last: Vec<Option<CaseRecord<M::Params>>> = vec![None; starts.len()];
+    let mut pending: Vec<usize> = (0..starts.len()).collect();
+    let mut cases = 0;
+    for round in 0..rounds {
+        if pending.is_empty() {
+            break;
+        }
+        let final_round = round + 1 == rounds;
+        let settings = &opts.settings;
+        let chains: Vec<Chain<M::Params>> = pending
+            .iter()
+            .map(|&i| Chain {
+                id: i as u64,
+                points: vec![p.clone()],
+                start: Some(from[i]),
+            })
+            .collect();
+        cases += chains.len();
+        let mut next = Vec::new();
+        for r in collect::<Wide, M>(model, settings, &chains, threads) {
+            let i = r.chain as usize;
+            spent[i].0 += r.transient + r.record;
+            spent[i].1 += 1;
+            if !final_round && r.status == Status::Ok && r.period == 0 {
+                from[i] = (r.x_end, r.v_end);
+                next.push(i);
+            }
+            last[i] = Some(r);
+        }
+        pending = next;
+    }
+    let records: Vec<CaseRecord<M::Params>> = last
+        .into_iter()
+        .map(|r| r.expect("every start ran at least one round"))
+        .collect();
+    let (labels, first) = label(&records, opts.tol);
+    let observed = observe(model, opts, p, &records, &first, threads);
+    cases += observed.len();
+    // What each label is known by: its observation when that settled (it
+    // always should: it starts on the attractor), else its first record.
+    let known: Vec<(&CaseRecord<M::Params>, Vec<(f64, f64)>)> = first
+        .iter()
+        .zip(&observed)
+        .map(|(&ic, obs)| {
+            let r = if settled(obs) { obs } else { &records[ic] };
+            (r, attractor_orbit(r, opts.tol))
+        })
+        .collect();
+    // Merge labels whose observations are one attractor into the earliest.
+    let mut target: Vec<usize> = Vec::with_capacity(first.len());
+    for (j, (rj, oj)) in known.iter().enumerate() {
+        let into = (0..j)
+            .filter(|&i| target[i] == i)
+            .find(|&i| same(known[i].0, &known[i].1, rj, oj, opts.tol));
+        target.push(into.unwrap_or(j));
+    }
+    let survivors: Vec<usize> = (0..first.len()).filter(|&i| target[i] == i).collect();
+    let new_label = |old: i64| -> i64 {
+        if old == UNSETTLED {
+            return UNSETTLED;
+        }
+        let t = target[old as usize - 1];
+        survivors.iter().position(|&s| s == t).expect("a survivor") as i64 + 1
+    };
+    let labels: Vec<i64> = labels.into_iter().map(new_label).collect();
+    let outcomes: Vec<Outcome> = records
+        .iter()
+        .zip(&labels)
+        .zip(&spent)
+        .map(|((r, &label), &(periods, rounds))| Outcome {
+            label,
+            period: period_of(r, opts.tol),
+            class: r.class,
+            status: r.status,
+            x_rms: r.x_rms,
+            periods,
+            rounds,
+        })
+        .collect();
+    let attractors = survivors
+        .iter()
+        .enumerate()
+        .map(|(k, &i)| {
+            let label = k as i64 + 1;
+            Attractor {
+                label,
+                period: period_of(known[i].0, opts.tol),
+                count: labels.iter().filter(|&&l| l == label).count(),
+                ic: first[i],
+                record: observed[i].clone(),
+                orbit: known[i].1.clone(),
+            }
+        })
+        .collect();
+    Basin {
+        params: p.clone(),
+        outcomes,
+        attractors,
+        cases,
+    }
+}
+
+/// Run each representative once more from its settled state.
+fn observe<M: Oscillator>(
+    model: &M,
+    opts: &Options,
+    p: &M::Params,
+    records: &[CaseRecord<M::Params>],
+    first: &[usize],
+    threads: usize,
+) -> Vec<CaseRecord<M::Params>> {
+    let (_, n_s) = opts.settings.periods(model.omega(p));
+    let settings = Settings {
+        record: Periods::Fixed(n_s.max(opts.observe_record)),
+        ..opts.settings.clone()
+    };
+    let chains: Vec<Chain<M::Params>> = first
+        .iter()
+        .enumerate()
+        .map(|(k, &i)| Chain {
+            id: k as u64,
+            points: vec![p.clone()],
+            start: Some((records[i].x_end, records[i].v_end)),
+        })
+        .collect();
+    collect::<Wide, M>(model, &settings, &chains, threads)
+}
+
+/// The basins of one grid of starts at each parameter point of `points` (in
+/// order, e.g. ascending ω), with labels continued from each point to the
+/// next by [`continue_labels`].
+pub fn basins<M: Oscillator>(
+    model: &M,
+    opts: &Options,
+    points: &[M::Params],
+    starts: &[(f64, f64)],
+    threads: usize,
+) -> Vec<Basin<M::Params>> {
+    let mut out: Vec<_> = points
+        .iter()
+        .map(|p| basin(model, opts, p, starts, threads))
+        .collect();
+    continue_labels(&mut out, opts.match_tol);
+    out
+}
+
+/// Make labels consistent along a sequence of basins (neighbouring
+/// parameter values): an attractor keeps the label of the attractor it
+/// continues at the previous value; attractors that continue none get new
+/// labels, never used before. The first basin keeps its labels.
+///
+/// # Method
+/// As Attractors.jl's `AttractorSeedContinueMatch` with
+/// `MatchBySSSetDistance(Centroid())` and a threshold: between values k and
+/// k + 1, every pair (attractor at k + 1, attractor at k) whose strobe
+/// orbits have a relative centroid distance ([`centroid_distance`]) of at
+/// most `match_tol` is a candidate; candidates are taken greedily from the
+/// nearest, each attractor used at most once on either side (ties broken by
+/// label order). Unmatched attractors at k + 1 get fresh labels in their
+/// label order. Outcomes are relabelled to match and the attractors sorted
+/// by label.
+///
+/// # References
+/// G. Datseris, K. L. Rossi, A. Wagemakers, *Framework for global stability
+/// analysis of dynamical systems*, Chaos 33 (2023) 073151.
+pub fn continue_labels<P>(basins: &mut [Basin<P>], match_tol: f64) {
+    let Some(first) = basins.first() else {
+        return;
+    };
+    let mut next = first.attractors.iter().map(|a| a.label).max().unwrap_or(0) + 1;
+    for k in 1..basins.len() {
+        let (done, rest) = basins.split_at_mut(k);
+        let prev = &done[k - 1];
+        let cur = &mut rest[0];
+        let mut pairs = Vec::new();
+        for (j, a) in cur.attractors.iter().enumerate() {
+            for (i, b) in prev.attractors.iter().enumerate() {
+                let d = centroid_distance(&a.orbit, &b.orbit);
+                if d <= match_tol {
+                    pairs.push((d, j, i));
+                }
+            }
+        }
+        pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+        let mut new: Vec<Option<i64>> = vec![None; cur.attractors.len()];
+        let mut used = vec![false; prev.attractors.len()];
+        for (_, j, i) in pairs {
+            if new[j].is_none() && !used[i] {
+                new[j] = Some(prev.attractors[i].label);
+                used[i] = true;
+            }
+        }
+        let map: Vec<(i64, i64)> = cur
+            .attractors
+            .iter()
+            .zip(new)
+            .map(|(a, n)| {
+                let l = n.unwrap_or_else(|| {
+                    next += 1;
+                    next - 1
+                });
+                (a.label, l)
+            })
+            .collect();
+        let relabel = |l: i64| map.iter().find(|m| m.0 == l).map_or(l, |m| m.1);
+        for o in &mut cur.outcomes {
+            o.label = relabel(o.label);
+        }
+        for a in &mut cur.attractors {
+            a.label = relabel(a.label);
+        }
+        cur.attractors.sort_by_key(|a| a.label);
+    }
+}
+
+/// The grid sized to the response of the cases `points` from `start`
+/// (`None`: each case's rest state), `counts` points per axis.
+///
+/// # Method
+/// Each case runs once from `start` with the reference periods
+/// ([`Periods::Auto`]) and is traced densely (64 samples per period over
+/// its period, or 8 periods when not periodic) from its final state, which
+/// gives the extremes of x and x′ over its steady state; over all cases
+/// `[x_lo, x_hi] × [v_lo, v_hi]`. The grid is that box widened by half its
+/// size on every side, `x0 ∈ [x_lo − s_x/2, x_hi + s_x/2]` with
+/// `s_x = max(x_hi − x_lo, 1)`, and x0′ alike. When no case ends `ok` it is
+/// `[x_r − 4, x_r + 4] × [−4, 4]` around the first case's rest x_r.
+pub fn response_grid<M: Oscillator>(
+    model: &M,
+    settings: &Settings,
+    points: &[M::Params],
+    start: Option<(f64, f64)>,
+    counts: (usize, usize),
+    threads: usize,
+) -> IcGrid {
+    let s = Settings {
+        transient: Periods::Auto,
+        record: Periods::Auto,
+        ..settings.clone()
+    };
+    let chains: Vec<Chain<M::Params>> = (0u64..)
+        .zip(points)
+        .map(|(id, p)| Chain {
+            id,
+            points: vec![p.clone()],
+            start,
+        })
+        .collect();
+    let mut bx = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+    for r in collect::<Wide, M>(model, &s, &chains, threads) {
+        if r.status != Status::Ok {
+            continue;
+        }
+        let n = if r.period > 0 { r.period } else { 8 };
+        let tr = crate::trace::trace(model, &r.params, &s, (r.x_end, r.v_end), 0, n, 64);
+        bx[0] = bx[0].min(r.x_min);
+        bx[1] = bx[1].max(r.x_max);
+        for q in &tr.points {
+            bx[2] = bx[2].min(q.xd);
+            bx[3] = bx[3].max(q.xd);
+        }
+    }
+    let axis = |lo: f64, hi: f64, n: usize| {
+        let s = (hi - lo).max(1.0);
+        let (a, b) = (lo - 0.5 * s, hi + 0.5 * s);
+        Range {
+            start: a,
+            stop: if n == 1 { a } else { b },
+            count: n,
+        }
+    };
+    if bx.iter().all(|v| v.is_finite()) {
+        IcGrid {
+            x0: axis(bx[0], bx[1], counts.0),
+            v0: axis(bx[2], bx[3], counts.1),
+        }
+    } else {
+        let xr = points.first().map_or(0.0, |p| model.rest(p).0);
+        IcGrid {
+            x0: axis(xr - 3.0, xr + 3.0, counts.0),
+            v0: axis(-3.0, 3.0, counts.1),
+        }
+    }
+}
+
+/// What `gearscan basin` is asked for, beside the scenario.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Spec {
+    /// The ω values (one, or a range whose labels are continued).
+    pub omega: Range,
+    /// The x0 axis; `None`: sized to the response ([`response_grid`]).
+    pub x0: Option<Range>,
+    /// The x0′ axis; `None`: sized to the response.
+    pub v0: Option<Range>,
+    pub rounds: u32,
+    pub tol: f64,
+    pub match_tol: f64,
+}
+
+impl Spec {
+    /// One ω with every default.
+    pub fn new(omega: Range) -> Self {
+        Spec {
+            omega,
+            x0: None,
+            v0: None,
+            rounds: ROUNDS,
+            tol: TOL,
+            match_tol: MATCH_TOL,
+        }
+    }
+
+    /// Points per axis: as given, else the other axis's count, else
+    /// [`GRID_POINTS`] for one ω and [`RANGE_GRID_POINTS`] for a range.
+    pub fn counts(&self) -> (usize, usize) {
+        let default = if self.omega.count == 1 {
+            GRID_POINTS
+        } else {
+            RANGE_GRID_POINTS
+        };
+        let x = self.x0.map(|r| r.count);
+        let v = self.v0.map(|r| r.count);
+        (
+            x.or(v).unwrap_or(default),
+            v.or(x).unwrap_or(default),
+        )
+    }
+
+    /// Check the ranges, tolerances and the size (`force` lifts the limit).
+    pub fn validate(&self, s: &Scenario, force: bool) -> Result<()> {
+        let bad = |name: &str, value: String, why: &str| {
+            Err(Error::InvalidValue {
+                name: name.into(),
+                value,
+                why: why.into(),
+            })
+        };
+        self.omega.check("omega")?;
+        let mut p = s.params.clone();
+        for w in [self.omega.start, self.omega.stop] {
+            p.set("omega", w)?;
+        }
+        for (name, r) in [("x0", self.x0), ("v0", self.v0)] {
+            if let Some(r) = r {
+                r.check(name)?;
+            }
+        }
+        if self.rounds == 0 {
+            return bad("rounds", "0".into(), "at least one round");
+        }
+        for (name, v) in [("tol", self.tol), ("match-tol", self.match_tol)] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(name, v.to_string(), "must be a finite number > 0");
+            }
+        }
+        let (nx, nv) = self.counts();
+        let cases = self
+            .omega
+            .count
+            .saturating_mul(nx)
+            .saturating_mul(nv);
+        if !force && cases > MAX_CASES {
+            return Err(Error::TooLarge {
+                what: "the number of initial conditions".into(),
+                size: cases,
+                limit: MAX_CASES,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// What a basin job produced.
+#[derive(Clone, Debug)]
+pub struct BasinResult {
+    pub grid: IcGrid,
+    /// One per ω, in ascending order, labels continued.
+    pub basins: Vec<Basin<Params>>,
+    pub files: Vec<PathBuf>,
+    pub elapsed: Duration,
+}
+
+impl BasinResult {
+    /// Initial conditions over all ω.
+    pub fn ics(&self) -> usize {
+        self.basins.iter().map(|b| b.outcomes.len()).sum()
+    }
+
+    /// Cases integrated (all rounds, the representatives).
+    pub fn cases(&self) -> usize {
+        self.basins.iter().map(|b| b.cases).sum()
+    }
+}
+
+/// Run the basins of a gear scenario (its parameters, `spec`'s ω values and
+/// grid, settling rounds of `s.settings`) on `threads` threads and write
+/// the tables `basins` and `attractors` into `out` (new or empty).
+///
+/// `basins`: one row per (ω, initial condition): `omega, ix, iv, x0, v0,
+/// label` (−1: not settled), `period, class, x_rms` (of its last round),
+/// `periods` (integrated), `rounds`. `attractors`: one row per (ω, label):
+/// `omega, label, period, regime, class, x_mean, x_rms, x_min, x_max,
+/// lyap_1, basin_fraction, count, x0, v0` (its first initial condition),
+/// `orbit_x, orbit_v` (its strobe orbit as JSON arrays).
+pub fn job(s: &Scenario, spec: &Spec, out: &Path, threads: usize) -> Result<BasinResult> {
+    output::prepare_output_dir(out)?;
+    let begin = Instant::now();
+    let points: Vec<Params> = spec
+        .omega
+        .values()
+        .into_iter()
+        .map(|omega| Params {
+            omega,
+            ..s.params.clone()
+        })
+        .collect();
+    let m = gear(s, &points);
+    let counts = spec.counts();
+    let grid = match (spec.x0, spec.v0) {
+        (Some(x0), Some(v0)) => IcGrid { x0, v0 },
+        (x0, v0) => {
+            let g = response_grid(&m, &s.settings, &points, s.start, counts, threads);
+            IcGrid {
+                x0: x0.unwrap_or(g.x0),
+                v0: v0.unwrap_or(g.v0),
+            }
+        }
+    };
+    let opts = Options {
+        settings: s.settings.clone(),
+        rounds: spec.rounds,
+        tol: spec.tol,
+        match_tol: spec.match_tol,
+        observe_record: OBSERVE_RECORD,
+    };
+    let basins = basins(&m, &opts, &points, &grid.points(), threads);
+    let mut meta = metadata(s, m.harmonics);
+    let mut json: serde_json::Value =
+        serde_json::from_str(&meta.scenario_json).expect("a scenario is JSON");
+    json["basin"] = serde_json::json!({ "spec": spec, "grid": grid });
+    meta.scenario_json = json.to_string();
+    let part = "part-00000";
+    let files = vec![
+        output::write_table(out, "basins", part, &basins_columns(&grid, &basins), &meta)?,
+        output::write_table(out, "attractors", part, &attractors_columns(&grid, &basins), &meta)?,
+    ];
+    Ok(BasinResult {
+        grid,
+        basins,
+        files,
+        elapsed: begin.elapsed(),
+    })
+}
+
+/// The gear model of `s` able to hold the harmonics of `points` (and of
+/// the scenario's own parameters).
+pub(crate) fn gear(s: &Scenario, points: &[Params]) -> Gear {
+    Gear::new(s.form, s.ste, points.iter().chain([&s.params]))
+}
+
+/// The metadata of a file of scenario `s` with `harmonics` per family.
+pub(crate) fn metadata(s: &Scenario, harmonics: usize) -> output::Metadata {
+    output::Metadata {
+        scenario_json: s.to_json(),
+        harmonics,
+        form: s.form.to_string(),
+        ste: s.ste.to_string(),
+    }
+}
+
+fn f64s(name: &str, v: Vec<f64>) -> Column {
+    Column {
+        name: name.into(),
+        values: Values::F64(v),
+    }
+}
+
+fn u32s(name: &str, v: Vec<u32>) -> Column {
+    Column {
+        name: name.into(),
+        values: Values::U32(v),
+    }
+}
+
+fn strs(name: &str, v: Vec<String>) -> Column {
+    Column {
+        name: name.into(),
+        values: Values::Str(v),
+    }
+}
+
+/// The label column. Float64 until the output module has a signed integer
+/// column type: labels are small integers and −1, exact in a double.
+fn labels(name: &str, v: Vec<i64>) -> Column {
+    f64s(name, v.into_iter().map(|l| l as f64).collect())
+}
+
+/// Columns of the `basins` table (see [`job`]).
+pub fn basins_columns(grid: &IcGrid, basins: &[Basin<Params>]) -> Vec<Column> {
+    let pts = grid.points();
+    let rows: Vec<(&Basin<Params>, usize, &Outcome)> = basins
+        .iter()
+        .flat_map(|b| b.outcomes.iter().enumerate().map(move |(i, o)| (b, i, o)))
+        .collect();
+    vec![
+        f64s("omega", rows.iter().map(|r| r.0.params.omega).collect()),
+        u32s("ix", rows.iter().map(|r| grid.cell(r.1).0 as u32).collect()),
+        u32s("iv", rows.iter().map(|r| grid.cell(r.1).1 as u32).collect()),
+        f64s("x0", rows.iter().map(|r| pts[r.1].0).collect()),
+        f64s("v0", rows.iter().map(|r| pts[r.1].1).collect()),
+        labels("label", rows.iter().map(|r| r.2.label).collect()),
+        u32s("period", rows.iter().map(|r| r.2.period).collect()),
+        strs("class", rows.iter().map(|r| r.2.class.to_string()).collect()),
+        f64s("x_rms", rows.iter().map(|r| r.2.x_rms).collect()),
+        u32s("periods", rows.iter().map(|r| r.2.periods).collect()),
+        u32s("rounds", rows.iter().map(|r| r.2.rounds).collect()),
+    ]
+}
+
+/// Columns of the `attractors` table (see [`job`]).
+pub fn attractors_columns(grid: &IcGrid, basins: &[Basin<Params>]) -> Vec<Column> {
+    let pts = grid.points();
+    let rows: Vec<(&Basin<Params>, &Attractor<Params>)> = basins
+        .iter()
+        .flat_map(|b| b.attractors.iter().map(move |a| (b, a)))
+        .collect();
+    let rec = |f: fn(&CaseRecord<Params>) -> f64| rows.iter().map(|r| f(&r.1.record)).collect();
+    let json = |f: fn(&(f64, f64)) -> f64| {
+        rows.iter()
+            .map(|r| {
+                let v: Vec<f64> = r.1.orbit.iter().map(f).collect();
+                serde_json::to_string(&v).expect("numbers serialize")
+            })
+            .collect()
+    };
+    vec![
+        f64s("omega", rows.iter().map(|r| r.0.params.omega).collect()),
+        labels("label", rows.iter().map(|r| r.1.label).collect()),
+        u32s("period", rows.iter().map(|r| r.1.period).collect()),
+        strs("regime", rows.iter().map(|r| r.1.record.regime.to_string()).collect()),
+        strs("class", rows.iter().map(|r| r.1.record.class.to_string()).collect()),
+        f64s("x_mean", rec(|r| r.x_mean)),
+        f64s("x_rms", rec(|r| r.x_rms)),
+        f64s("x_min", rec(|r| r.x_min)),
+        f64s("x_max", rec(|r| r.x_max)),
+        f64s("lyap_1", rec(|r| r.lyap_1)),
+        f64s(
+            "basin_fraction",
+            rows.iter()
+                .map(|r| r.1.count as f64 / r.0.outcomes.len().max(1) as f64)
+                .collect(),
+        ),
+        Column {
+            name: "count".into(),
+            values: Values::U64(rows.iter().map(|r| r.1.count as u64).collect()),
+        },
+        f64s("x0", rows.iter().map(|r| pts[r.1.ic].0).collect()),
+        f64s("v0", rows.iter().map(|r| pts[r.1.ic].1).collect()),
+        strs("orbit_x", json(|p| p.0)),
+        strs("orbit_v", json(|p| p.1)),
+    ]
+}
+
+#[cfg(test)]
+mod explore {
+    use super::*;
+
+    #[test]
+    #[ignore = "exploration"]
+    fn explore() {
+        let n: usize = std::env::var("N").ok().and_then(|v| v.parse().ok()).unwrap_or(40);
+        let omega: f64 = std::env::var("W").ok().and_then(|v| v.parse().ok()).unwrap_or(0.78);
+        let mut s = crate::scenario::Scenario::from_preset("paper-light").unwrap();
+        s.params.omega = omega;
+        let p = s.params.clone();
+        let m = gear(&s, std::slice::from_ref(&p));
+        let t = Instant::now();
+        let g = response_grid(&m, &s.settings, std::slice::from_ref(&p), None, (n, n), 2);
+        eprintln!("grid {:?} in {:?}", g, t.elapsed());
+        let mut opts = Options::new(&s.settings);
+        if let Ok(v) = std::env::var("T") { opts.settings.transient = Periods::Fixed(v.parse().unwrap()); }
+        if let Ok(v) = std::env::var("R") { opts.settings.record = Periods::Fixed(v.parse().unwrap()); }
+        if let Ok(v) = std::env::var("ROUNDS") { opts.rounds = v.parse().unwrap(); }
+        if let Ok(v) = std::env::var("TOL") { let t: f64 = v.parse().unwrap(); opts.settings.method = crate::run::Method::Dp54 { rtol: t, atol: t }; }
+        if let Ok(v) = std::env::var("LY") { opts.settings.lyapunov = v == "1"; }
+        let t = Instant::now();
+        let b = basin(&m, &opts, &p, &g.points(), 2);
+        let el = t.elapsed();
+        eprintln!("{} ICs, {} cases in {:?} ({:.0} IC/s)", b.outcomes.len(), b.cases, el, b.outcomes.len() as f64 / el.as_secs_f64());
+        for a in &b.attractors {
+            eprintln!("label {} count {} frac {:.4} period {} class {} x_rms {:.4} lyap {:.4} orbit {:?}", a.label, a.count, b.fraction(a.label), a.record.period, a.record.class, a.record.x_rms, a.record.lyap_1, &a.orbit[..a.orbit.len().min(4)]);
+        }
+        let mut rounds = std::collections::BTreeMap::new();
+        for o in &b.outcomes { *rounds.entry((o.rounds, o.label)).or_insert(0) += 1; }
+        eprintln!("unsettled {} rounds/label {:?}", b.unsettled(), rounds);
+        for a in &b.attractors {
+            let ch = [Chain { id: 0, points: vec![p.clone()], start: Some(g.points()[a.ic]) }];
+            let mut r = collect::<Wide, _>(&m, &opts.settings, &ch, 1).pop().unwrap();
+            for _ in 1..b.outcomes[a.ic].rounds { r = collect::<Wide, _>(&m, &opts.settings, &[Chain { id: 0, points: vec![p.clone()], start: Some((r.x_end, r.v_end)) }], 1).pop().unwrap(); }
+            let n = r.strobe.len();
+            eprintln!("first of {}: period {} class {:?} tail {:?} head {:?}", a.label, r.period, r.class, &r.strobe[n-4..], &r.strobe[..4]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod explore2 {
+    use super::*;
+
+    #[test]
+    #[ignore = "exploration"]
+    fn explore2() {
+        let mut s = crate::scenario::Scenario::from_preset("paper-light").unwrap();
+        s.params.omega = 0.78;
+        let p = s.params.clone();
+        let m = gear(&s, std::slice::from_ref(&p));
+        let g = response_grid(&m, &s.settings, std::slice::from_ref(&p), None, (40, 40), 2);
+        let opts = Options::new(&s.settings);
+        let b = basin(&m, &opts, &p, &g.points(), 2);
+        let ic = b.attractors[0].ic;
+        let st = g.points()[ic];
+        for (lyap, tol) in [(false, 1e-8), (false, 1e-9), (false, 1e-10), (false, 1e-11), (true, 1e-8), (true, 1e-7), (true, 1e-6)] {
+            let set = Settings { transient: Periods::Fixed(0), record: Periods::Fixed(400), lyapunov: lyap, method: crate::run::Method::Dp54 { rtol: tol, atol: tol }, ..s.settings.clone() };
+            let r = collect::<Wide, _>(&m, &set, &[Chain { id: 0, points: vec![p.clone()], start: Some(st) }], 1).pop().unwrap();
+            let noise = (200..r.strobe.len() - 2).map(|k| (r.strobe[k + 2].0 - r.strobe[k].0).abs()).fold(0.0f64, f64::max);
+            eprintln!("lyap {lyap} tol {tol:e}: noise {noise:.1e} steps {} rejected {}", r.steps, r.rejected);
+        }
+    }
+}

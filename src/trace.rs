@@ -1,0 +1,558 @@
+//! Dense output of one trajectory: the time series behind a time-domain
+//! plot, a phase portrait and a Poincaré map (`gearscan trace`).
+//!
+//! [`trace`] integrates one case of any [`Oscillator`] on the scalar path
+//! and samples it at `per_period` evenly spaced phases of every forcing
+//! period of a window; [`job`] does that for a gear [`Scenario`] and writes
+//! the tables `trace`, `strobe` and `cases`.
+//!
+//! Time is kept as in the lane integrator ([`crate::run`]): a period index
+//! and the in-period time τ ∈ [−T/2, T/2], τ = 0 at the strobe times. A
+//! period starts at τ = 0 (phase 0), runs to τ = T/2, wraps to −T/2 (where
+//! the model's [`Oscillator::half_jump`] is applied to y′) and ends at τ = 0
+//! again (phase 1 = phase 0 of the next period). Phase φ ∈ [0, ½) is
+//! τ = φT, phase φ ∈ [½, 1) is τ = (φ − 1)T, so phase ½ is the state just
+//! after the wrap. Every output time is landed on exactly (steps are clipped
+//! to it), never interpolated.
+
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use crate::error::{Error, Result};
+use crate::integrator::{dp5_step, error_norm, next_step};
+use crate::basin::{gear, metadata};
+use crate::model::Params;
+use crate::oscillator::Oscillator;
+use crate::output::{self, Column, Values};
+use crate::record::{CaseRecord, Status};
+use crate::run::{self, Chain, Method, Periods, Settings};
+use crate::scenario::Scenario;
+
+/// Tolerance of the trace's DP5 steps when the scenario steps with RK4
+/// (the trace always steps adaptively, since it lands on every output time).
+pub const RK4_TRACE_TOL: f64 = 1e-9;
+
+/// Most rows one trace may have (periods × per-period).
+pub const MAX_ROWS: usize = 50_000_000;
+
+/// One sample of a trajectory.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TracePoint {
+    /// Time since the start of the traced window.
+    pub t: f64,
+    /// Period of the window the sample is in, from 0 (the window's end
+    /// point is phase 0 of period `periods`).
+    pub period: u32,
+    /// Fraction of the period, in [0, 1).
+    pub phase: f64,
+    /// In-period time τ ∈ [−T/2, T/2) of the sample.
+    pub tau: f64,
+    /// Observed displacement x and x′.
+    pub x: f64,
+    pub xd: f64,
+}
+
+/// A traced trajectory.
+#[derive(Clone, Debug)]
+pub struct Trace {
+    pub points: Vec<TracePoint>,
+    /// `Ok`, or why the trace stopped early (the points up to there are kept).
+    pub status: Status,
+    pub steps: u64,
+    pub rejected: u64,
+}
+
+/// Step size control of the scalar loop.
+struct Stepper {
+    rtol: f64,
+    atol: f64,
+    h: f64,
+    h_max: f64,
+    h_min: f64,
+    rejected: bool,
+    steps: u64,
+    rejects: u64,
+    max_steps: u64,
+    limit: f64,
+}
+
+/// Integrate one case from observed `(x, x′)` at phase 0, first `skip`
+/// periods without output, then `periods` periods with `per_period` samples
+/// each (phases `j / per_period`), plus the window's end point.
+///
+/// Returns the samples in time order. A state that stops being finite or
+/// exceeds `settings.diverge_limit` ends the trace with status `Diverged`, a
+/// collapsing step or more than `settings.max_steps` steps with `Stalled`.
+///
+/// # Method
+/// Scalar Dormand–Prince 5(4) ([`dp5_step`]) on the model's state (y, y′),
+/// with the lane integrator's step controller and error norm, at the
+/// tolerances of `settings.method` ([`RK4_TRACE_TOL`] under RK4). Every step
+/// is clipped to land on the next output time, on τ = T/2 (where y′ takes
+/// the model's half-period jump) and on τ = 0, like [`crate::run`]'s lanes,
+/// so the samples at phase 0 are the strobe samples up to the integration
+/// error.
+pub fn trace<M: Oscillator>(
+    model: &M,
+    p: &M::Params,
+    settings: &Settings,
+    start: (f64, f64),
+    skip: u32,
+    periods: u32,
+    per_period: u32,
+) -> Trace {
+    let (rtol, atol) = match settings.method {
+        Method::Dp54 { rtol, atol } => (rtol, atol),
+        Method::Rk4 { .. } => (RK4_TRACE_TOL, RK4_TRACE_TOL),
+    };
+    let omega = model.omega(p);
+    let t_per = 2.0 * PI / omega;
+    let half = 0.5 * t_per;
+    let mut lanes = model.new_lanes::<f64>();
+    model.load(&mut lanes, 0, p);
+    let f = |t: f64, s: &[f64; 2]| {
+        let e = model.eval(&lanes, t, s[0], s[1]);
+        ([s[1], e.acc], e)
+    };
+    let (y0, v0) = model.to_state(p, start.0, start.1);
+    let mut y = [y0, v0];
+    let mut tau = 0.0;
+    let mut k1 = f(tau, &y).0;
+    let jump = model.half_jump(p).unwrap_or(0.0);
+    let h_max = (t_per / 4.0).min(1.0);
+    let mut st = Stepper {
+        rtol,
+        atol,
+        h: 1e-3f64.min(h_max),
+        h_max,
+        h_min: 1e-12 * t_per,
+        rejected: false,
+        steps: 0,
+        rejects: 0,
+        max_steps: settings.max_steps,
+        limit: settings.diverge_limit,
+    };
+    let n = per_period.max(1);
+    let mut points = Vec::with_capacity((periods as usize) * n as usize + 1);
+    let mut status = Status::Ok;
+    // Phase j/n of the first half at τ = jT/n, of the second at −(n − j)T/n.
+    let first_half: Vec<u32> = (1..n).filter(|&j| 2 * j < n).collect();
+    let second_half: Vec<u32> = (1..n).filter(|&j| 2 * j >= n).collect();
+    let tau_of = |j: u32| {
+        if 2 * j < n {
+            j as f64 * t_per / n as f64
+        } else {
+            -((n - j) as f64) * t_per / n as f64
+        }
+    };
+    'periods: for k in 0..skip + periods {
+        let out = k >= skip;
+        let w = k.saturating_sub(skip);
+        let emit = |j: u32, tau: f64, y: &[f64; 2], points: &mut Vec<TracePoint>| {
+            let e = model.eval(&lanes, tau, y[0], y[1]);
+            let phase = j as f64 / n as f64;
+            points.push(TracePoint {
+                t: (w as f64 + phase) * t_per,
+                period: w,
+                phase,
+                tau,
+                x: e.x,
+                xd: e.xd,
+            });
+        };
+        if out {
+            emit(0, tau, &y, &mut points);
+        }
+        let mut go = |target: f64, tau: &mut f64, y: &mut [f64; 2], k1: &mut [f64; 2]| {
+            advance(&f, &mut st, tau, y, k1, target)
+        };
+        for &j in if out { &first_half[..] } else { &[] } {
+            if let Err(s) = go(tau_of(j), &mut tau, &mut y, &mut k1) {
+                status = s;
+                break 'periods;
+            }
+            emit(j, tau, &y, &mut points);
+        }
+        if let Err(s) = go(half, &mut tau, &mut y, &mut k1) {
+            status = s;
+            break 'periods;
+        }
+        tau = -half;
+        y[1] += jump;
+        k1 = f(tau, &y).0;
+        for &j in if out { &second_half[..] } else { &[] } {
+            if let Err(s) = go(tau_of(j), &mut tau, &mut y, &mut k1) {
+                status = s;
+                break 'periods;
+            }
+            emit(j, tau, &y, &mut points);
+        }
+        if let Err(s) = go(0.0, &mut tau, &mut y, &mut k1) {
+            status = s;
+            break 'periods;
+        }
+        tau = 0.0;
+        if out && k + 1 == skip + periods {
+            let e = model.eval(&lanes, tau, y[0], y[1]);
+            points.push(TracePoint {
+                t: periods as f64 * t_per,
+                period: periods,
+                phase: 0.0,
+                tau,
+                x: e.x,
+                xd: e.xd,
+            });
+        }
+    }
+    Trace {
+        points,
+        status,
+        steps: st.steps,
+        rejected: st.rejects,
+    }
+}
+
+/// Step from `tau` to exactly `target` (≥ `tau`), as the lanes do: a step
+/// that would leave a sliver is stretched to land.
+fn advance<E>(
+    f: &impl Fn(f64, &[f64; 2]) -> ([f64; 2], E),
+    st: &mut Stepper,
+    tau: &mut f64,
+    y: &mut [f64; 2],
+    k1: &mut [f64; 2],
+    target: f64,
+) -> std::result::Result<(), Status> {
+    let mut f = |t: f64, s: &[f64; 2]| f(t, s);
+    while *tau < target {
+        let rem = target - *tau;
+        let land = st.h * 1.01 >= rem;
+        let h = if land { rem } else { st.h };
+        let t_end = if land { target } else { *tau + h };
+        let end = dp5_step(&mut f, *tau, h, t_end, y, k1);
+        let errn = error_norm(&end.err, y, &end.y, 2, st.rtol, st.atol);
+        let accept = errn <= 1.0;
+        let hn = next_step(h, errn, st.rejected);
+        let hn = if accept && land { hn.max(st.h) } else { hn };
+        st.h = hn.min(st.h_max);
+        st.rejected = !accept;
+        if accept {
+            *y = end.y;
+            *k1 = end.k;
+            *tau = t_end;
+            st.steps += 1;
+        } else {
+            st.rejects += 1;
+        }
+        let bad = |v: f64| !v.is_finite() || v.abs() > st.limit;
+        if !errn.is_finite() || bad(y[0]) || bad(y[1]) {
+            return Err(Status::Diverged);
+        }
+        if st.h < st.h_min || st.steps + st.rejects > st.max_steps {
+            return Err(Status::Stalled);
+        }
+        if accept && land {
+            break;
+        }
+    }
+    Ok(())
+}
+
+/// Which periods to trace and how finely.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Window {
+    /// First traced period, counted from the end of the transient (0: the
+    /// first recorded period).
+    pub first: u32,
+    /// One past the last traced period.
+    pub end: u32,
+    /// Samples per period.
+    pub per_period: u32,
+}
+
+impl Window {
+    /// Parse `A:B` (periods A..B) with `per_period` samples each, checking it.
+    pub fn parse(periods: &str, per_period: u32) -> Result<Self> {
+        let err = |why: &str| Error::Parse {
+            name: "--periods".into(),
+            text: periods.into(),
+            why: why.into(),
+        };
+        let (a, b) = periods
+            .split_once(':')
+            .ok_or_else(|| err("expected FIRST:END, e.g. 0:10"))?;
+        let num = |s: &str| {
+            s.trim()
+                .parse::<u32>()
+                .map_err(|_| err("periods are whole numbers"))
+        };
+        let w = Window {
+            first: num(a)?,
+            end: num(b)?,
+            per_period,
+        };
+        w.check()?;
+        Ok(w)
+    }
+
+    /// Check the window's shape and size.
+    pub fn check(&self) -> Result<()> {
+        let bad = |name: &str, value: String, why: &str| {
+            Err(Error::InvalidValue {
+                name: name.into(),
+                value,
+                why: why.into(),
+            })
+        };
+        if self.end <= self.first {
+            return bad(
+                "--periods",
+                format!("{}:{}", self.first, self.end),
+                "the end must be after the first period",
+            );
+        }
+        if self.per_period == 0 {
+            return bad("--per-period", "0".into(), "at least one sample per period");
+        }
+        let rows = (self.end - self.first) as usize * self.per_period as usize;
+        if rows > MAX_ROWS {
+            return Err(Error::TooLarge {
+                what: "the number of trace rows".into(),
+                size: rows,
+                limit: MAX_ROWS,
+            });
+        }
+        Ok(())
+    }
+
+    /// Number of traced periods.
+    pub fn periods(&self) -> u32 {
+        self.end - self.first
+    }
+}
+
+/// What `gearscan trace` computed.
+#[derive(Clone, Debug)]
+pub struct TraceResult {
+    /// The case as the lane integrator ran it (transient, then at least
+    /// `window.end` recorded periods): its strobe samples `first..end` are
+    /// the `strobe` table.
+    pub case: CaseRecord<Params>,
+    pub trace: Trace,
+    pub window: Window,
+    pub files: Vec<PathBuf>,
+    pub elapsed: Duration,
+}
+
+/// Names of the contact states (backlash half-width 1): `back` for x ≤ −1,
+/// `free` inside the backlash, `drive` for x ≥ 1.
+pub fn contact(x: f64) -> &'static str {
+    if x <= -1.0 {
+        "back"
+    } else if x >= 1.0 {
+        "drive"
+    } else {
+        "free"
+    }
+}
+
+/// Trace one case of a gear scenario over `window` and write the tables
+/// `trace`, `strobe` and `cases` into `out` (which must be new or empty).
+///
+/// The case is first run by the lane integrator as every command runs it
+/// (the scenario's transient n_T, then max(n_S, `window.end`) recorded
+/// periods): that gives the `cases` row and the strobe samples. The trace
+/// then starts from the lane state at the start of period `window.first`
+/// (strobe sample `first − 1`, or for `first = 0` the end of the
+/// transient, from a second lane run n_T periods long), so the trace at
+/// each period end repeats the strobe sample there up to the integration
+/// error. If the lane case did not end `ok` the trace starts from the
+/// case's initial state and integrates through the transient itself.
+///
+/// `trace` columns: `t` (time since the window's start), `period` (k,
+/// counted like the strobe samples from the end of the transient), `phase`
+/// ∈ [0, 1), `x`, `xd` (x′), `y`, `yd` (y = x + e, the absolute
+/// displacement, and y′), `e` (the STE), `contact` ([`contact`]). Rows
+/// `per_period` per period plus the window's end point (period `end`,
+/// phase 0); the strobe sample `k` is the row with period `k + 1` and phase
+/// 0. `strobe` columns as everywhere (`chain, index, omega, k, x, v`) for
+/// `k ∈ [first, end)`.
+pub fn job(s: &Scenario, window: Window, out: &Path) -> Result<TraceResult> {
+    window.check()?;
+    output::prepare_output_dir(out)?;
+    let begin = Instant::now();
+    let p = s.params.clone();
+    let m = gear(s, std::slice::from_ref(&p));
+    let (n_t, n_s) = s.settings.periods(p.omega);
+    let lane_settings = Settings {
+        transient: Periods::Fixed(n_t),
+        record: Periods::Fixed(n_s.max(window.end)),
+        ..s.settings.clone()
+    };
+    let one = |settings: &Settings| {
+        let chains = [Chain {
+            id: 0,
+            points: vec![p.clone()],
+            start: s.start,
+        }];
+        run::collect::<crate::lanes::Wide, _>(&m, settings, &chains, 1)
+            .pop()
+            .expect("one chain gives one record")
+    };
+    let case = one(&lane_settings);
+    let origin = s.start.unwrap_or_else(|| m.rest(&p));
+    let ok = case.status == Status::Ok;
+    let (start, skip) = match (ok, window.first, n_t) {
+        (true, a @ 1.., _) => (case.strobe[a as usize - 1], 0),
+        (_, 0, 0) => (origin, 0),
+        (true, 0, _) => {
+            let lead = one(&Settings {
+                transient: Periods::Fixed(n_t - 1),
+                record: Periods::Fixed(1),
+                ..s.settings.clone()
+            });
+            if lead.status == Status::Ok {
+                ((lead.x_end, lead.v_end), 0)
+            } else {
+                (origin, n_t)
+            }
+        }
+        (false, a, _) => (origin, n_t + a),
+    };
+    let trace = trace(
+        &m,
+        &p,
+        &s.settings,
+        start,
+        skip,
+        window.periods(),
+        window.per_period,
+    );
+    let meta = metadata(s, m.harmonics);
+    let pts = &trace.points;
+    let ste: Vec<(f64, f64)> = pts.iter().map(|q| m.ste_value(&p, q.tau)).collect();
+    let f64s = |name: &str, v: Vec<f64>| Column {
+        name: name.into(),
+        values: Values::F64(v),
+    };
+    let columns = vec![
+        f64s("t", pts.iter().map(|q| q.t).collect()),
+        Column {
+            name: "period".into(),
+            values: Values::U32(pts.iter().map(|q| q.period + window.first).collect()),
+        },
+        f64s("phase", pts.iter().map(|q| q.phase).collect()),
+        f64s("x", pts.iter().map(|q| q.x).collect()),
+        f64s("xd", pts.iter().map(|q| q.xd).collect()),
+        f64s("y", pts.iter().zip(&ste).map(|(q, e)| q.x + e.0).collect()),
+        f64s("yd", pts.iter().zip(&ste).map(|(q, e)| q.xd + e.1).collect()),
+        f64s("e", ste.iter().map(|e| e.0).collect()),
+        Column {
+            name: "contact".into(),
+            values: Values::Str(pts.iter().map(|q| contact(q.x).to_string()).collect()),
+        },
+    ];
+    let part = "part-00000";
+    let mut files = vec![output::write_table(out, "trace", part, &columns, &meta)?];
+    let lo = (window.first as usize).min(case.strobe.len());
+    let hi = (window.end as usize).min(case.strobe.len());
+    let samples = &case.strobe[lo..hi];
+    let strobe = vec![
+        Column {
+            name: "chain".into(),
+            values: Values::U64(vec![case.chain; samples.len()]),
+        },
+        Column {
+            name: "index".into(),
+            values: Values::U32(vec![case.index; samples.len()]),
+        },
+        f64s("omega", vec![p.omega; samples.len()]),
+        Column {
+            name: "k".into(),
+            values: Values::U32((lo as u32..hi as u32).collect()),
+        },
+        f64s("x", samples.iter().map(|q| q.0).collect()),
+        f64s("v", samples.iter().map(|q| q.1).collect()),
+    ];
+    files.push(output::write_table(
+        out,
+        output::STROBE,
+        part,
+        &strobe,
+        &meta,
+    )?);
+    files.push(output::write_cases(
+        out,
+        part,
+        std::slice::from_ref(&case),
+        &meta,
+    )?);
+    Ok(TraceResult {
+        case,
+        trace,
+        window,
+        files,
+        elapsed: begin.elapsed(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::zoo::{Duffing, DuffingParams};
+
+    #[test]
+    fn linear_oscillator_matches_its_exact_solution() {
+        // x″ + δx′ + x = γ cos ωt from x = x′ = 0 (Duffing with β = 0).
+        let p = DuffingParams {
+            omega: 1.3,
+            delta: 0.2,
+            alpha: 1.0,
+            beta: 0.0,
+            gamma: 0.7,
+        };
+        let s = Settings {
+            method: Method::Dp54 {
+                rtol: 1e-10,
+                atol: 1e-10,
+            },
+            ..Settings::default()
+        };
+        let tr = trace(&Duffing, &p, &s, (0.0, 0.0), 2, 3, 16);
+        assert_eq!(tr.status, Status::Ok);
+        assert_eq!(tr.points.len(), 3 * 16 + 1);
+        // Steady-state amplitude and phase of the particular solution.
+        let (w, d) = (p.omega, p.delta);
+        let den = (1.0 - w * w).powi(2) + (d * w).powi(2);
+        let (a, b) = (p.gamma * (1.0 - w * w) / den, p.gamma * d * w / den);
+        // Homogeneous part from x(0) = x′(0) = 0.
+        let wd = (1.0 - d * d / 4.0).sqrt();
+        let (c1, c2) = (-a, -(b * w - d / 2.0 * a) / wd);
+        let t_per = 2.0 * PI / w;
+        for q in &tr.points {
+            let t = q.t + 2.0 * t_per;
+            let decay = (-d / 2.0 * t).exp();
+            let x = a * (w * t).cos() + b * (w * t).sin()
+                + decay * (c1 * (wd * t).cos() + c2 * (wd * t).sin());
+            assert!((q.x - x).abs() < 1e-8, "t = {t}: {} vs {x}", q.x);
+        }
+        assert_eq!(tr.points[16].period, 1);
+        assert_eq!(tr.points[8].phase, 0.5);
+        assert!((tr.points[8].tau + 0.5 * t_per).abs() < 1e-15);
+        assert_eq!(tr.points.last().unwrap().period, 3);
+    }
+
+    #[test]
+    fn windows_parse_and_refuse_nonsense() {
+        let w = Window::parse("2:5", 10).unwrap();
+        assert_eq!((w.first, w.end, w.periods()), (2, 5, 3));
+        for bad in ["5:2", "3:3", "a:b", "3", "-1:2"] {
+            assert!(Window::parse(bad, 10).is_err(), "{bad}");
+        }
+        assert!(Window::parse("0:2", 0).is_err());
+        assert_eq!(
+            [contact(-1.0), contact(0.3), contact(1.0)],
+            ["back", "free", "drive"]
+        );
+    }
+}

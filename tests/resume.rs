@@ -1,0 +1,195 @@
+//! Overnight runs: kill -9 at several points and resume, Ctrl-C, shards
+//! writing into one directory, and the Slurm array script: every way must end
+//! with the tables of one uninterrupted run.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_gearscan");
+
+/// 24 lines of 5 ω, both directions: three waves of eight chunks on one thread.
+const SCENARIO: &str = r#"
+name = "resume-test"
+params = "paper-light"
+chunk_size = 1
+[sweep]
+omega = "0.72:0.84:5"
+line = "f_p"
+values = "0.15:0.19:24"
+[integration]
+transient = 60
+record = 64
+"#;
+
+fn workdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("gearscan-resume-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join("scan.toml"), SCENARIO).unwrap();
+    d
+}
+
+fn scan(dir: &Path, out: &str, extra: &[&str]) -> Command {
+    let mut c = Command::new(BIN);
+    c.arg("scan")
+        .arg(dir.join("scan.toml"))
+        .args(["--out", dir.join(out).to_str().unwrap(), "--threads", "1", "--quiet"])
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    c
+}
+
+fn run_ok(mut c: Command) {
+    let o = c.output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// Chunks the manifests of `out` list.
+fn finished(out: &Path) -> usize {
+    let Ok(entries) = std::fs::read_dir(out) else { return 0 };
+    entries
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with("manifest-shard-"))
+        .filter_map(|e| std::fs::read_to_string(e.path()).ok())
+        .filter_map(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .map(|v| v["finished"].as_array().map_or(0, |a| a.len()))
+        .sum()
+}
+
+fn wait_for_chunks(child: &mut Child, out: &Path, k: usize) {
+    let t = Instant::now();
+    while finished(out) < k {
+        assert!(child.try_wait().unwrap().is_none(), "finished before {k} chunks");
+        assert!(t.elapsed() < Duration::from_secs(120), "no progress");
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+fn same_tables(a: &Path, b: &Path) {
+    let o = Command::new("python3")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/compare_tables.py"))
+        .args([a, b])
+        .output()
+        .expect("python3 (see the README's set-up)");
+    assert!(
+        o.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// Every chunk a manifest lists has all its files, and every Parquet file in
+/// a table folder is whole (readable).
+fn consistent(out: &Path) {
+    let o = Command::new("python3")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/check_tables.py"))
+        .arg(out)
+        .args(["--tables", "cases", "strobe", "jumps", "windows"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
+}
+
+#[test]
+fn kill_9_at_several_points_then_resume_gives_the_same_tables() {
+    let d = workdir("kill");
+    run_ok(scan(&d, "whole", &[]));
+    for (n, k) in [1usize, 8, 13].into_iter().enumerate() {
+        let out = format!("killed-{n}");
+        let mut child = scan(&d, &out, &[]).spawn().unwrap();
+        wait_for_chunks(&mut child, &d.join(&out), k);
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        let status = Command::new(BIN).arg("status").arg(d.join(&out)).output().unwrap();
+        assert!(status.status.success());
+        run_ok(scan(&d, &out, &["--resume"]));
+        consistent(&d.join(&out));
+        same_tables(&d.join("whole"), &d.join(&out));
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn ctrl_c_stops_cleanly_and_says_how_to_resume() {
+    let d = workdir("sigint");
+    run_ok(scan(&d, "whole", &[]));
+    let mut child = scan(&d, "int", &[]).spawn().unwrap();
+    wait_for_chunks(&mut child, &d.join("int"), 1);
+    let ok = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(ok.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("resume with") && err.contains("--resume"), "{err}");
+    let left = finished(&d.join("int"));
+    assert!((1..24).contains(&left), "{left} chunks kept");
+    consistent(&d.join("int"));
+    // Without --resume the directory is refused, not overwritten.
+    let o = scan(&d, "int", &[]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(finished(&d.join("int")), left);
+    run_ok(scan(&d, "int", &["--resume"]));
+    same_tables(&d.join("whole"), &d.join("int"));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn shards_into_one_directory_give_the_tables_of_one_run() {
+    let d = workdir("shards");
+    run_ok(scan(&d, "whole", &[]));
+    let children: Vec<Child> = (0..3)
+        .map(|i| scan(&d, "sharded", &["--shard", &format!("{i}/3")]).spawn().unwrap())
+        .collect();
+    for c in children {
+        let o = c.wait_with_output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let st = Command::new(BIN).arg("status").arg(d.join("sharded")).output().unwrap();
+    let text = String::from_utf8_lossy(&st.stdout);
+    assert!(text.contains("24 of 24 chunks") && text.contains("complete"), "{text}");
+    same_tables(&d.join("whole"), &d.join("sharded"));
+    // A different scenario is refused in that directory.
+    let o = Command::new(BIN)
+        .args(["scan", "--omega", "0.7:0.8:3", "--resume", "--out"])
+        .arg(d.join("sharded"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("different scenario"));
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn slurm_array_script_runs_shards() {
+    let d = workdir("slurm");
+    run_ok(scan(&d, "whole", &[]));
+    for task in 0..4 {
+        let o = Command::new("bash")
+            .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/slurm_scan.sh"))
+            .arg(d.join("scan.toml"))
+            .arg(d.join("slurm"))
+            .env("SLURM_ARRAY_TASK_ID", task.to_string())
+            .env("SLURM_ARRAY_TASK_COUNT", "4")
+            .env("GEARSCAN", BIN)
+            .env("GEARSCAN_THREADS", "1")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "task {task}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    // Re-running a task resumes it: nothing left to do, nothing changed.
+    let again = Command::new("bash")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/slurm_scan.sh"))
+        .arg(d.join("scan.toml"))
+        .arg(d.join("slurm"))
+        .env("SLURM_ARRAY_TASK_ID", "2")
+        .env("SLURM_ARRAY_TASK_COUNT", "4")
+        .env("GEARSCAN", BIN)
+        .status()
+        .unwrap();
+    assert!(again.success());
+    same_tables(&d.join("whole"), &d.join("slurm"));
+    std::fs::remove_dir_all(&d).unwrap();
+}

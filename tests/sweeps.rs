@@ -1,0 +1,201 @@
+//! Sweeps: hysteresis of a system with a known answer, stability of the jump
+//! table under grid refinement, lanes holding chains, and the gear model's
+//! reference sweeps from an independent implementation.
+
+use gearscan::model::{Form, Gear, Params, Ste};
+use gearscan::record::CaseRecord;
+use gearscan::run::Settings;
+use gearscan::scenario::Direction;
+use gearscan::sweep::{self, Line, SweepResult};
+use gearscan::zoo::{Duffing, DuffingParams};
+
+/// Hardening Duffing oscillator with a hysteresis window of width ≈ 0.09.
+const DUFFING: DuffingParams = DuffingParams {
+    omega: 1.0,
+    delta: 0.1,
+    alpha: 1.0,
+    beta: 0.05,
+    gamma: 0.5,
+};
+
+/// The ω interval where harmonic balance (x ≈ A cos(ωt − φ)) has three
+/// amplitudes: where the discriminant of its cubic in A² is positive.
+fn harmonic_balance_window(p: DuffingParams) -> (f64, f64) {
+    let disc = |w: f64| {
+        let a = (0.75 * p.beta).powi(2);
+        let b = 2.0 * (p.alpha - w * w) * 0.75 * p.beta;
+        let c = (p.alpha - w * w).powi(2) + (p.delta * w).powi(2);
+        let d = -p.gamma * p.gamma;
+        18.0 * a * b * c * d - 4.0 * b.powi(3) * d + b * b * c * c
+            - 4.0 * a * c.powi(3)
+            - 27.0 * a * a * d * d
+    };
+    let ws: Vec<f64> = (0..=200_000).map(|i| 0.5 + 2.5 * i as f64 / 200_000.0).collect();
+    let edges: Vec<f64> = ws
+        .windows(2)
+        .filter(|w| disc(w[0]).signum() != disc(w[1]).signum())
+        .map(|w| w[0])
+        .collect();
+    assert_eq!(edges.len(), 2, "one window: {edges:?}");
+    (edges[0], edges[1])
+}
+
+fn duffing_line(id: u64, p: DuffingParams, lo: f64, hi: f64, n: usize) -> Line<DuffingParams> {
+    Line {
+        id,
+        value: p.gamma,
+        points: (0..n)
+            .map(|i| DuffingParams {
+                omega: lo + (hi - lo) * i as f64 / (n - 1) as f64,
+                ..p
+            })
+            .collect(),
+        start: None,
+    }
+}
+
+fn duffing_sweep(n: usize) -> SweepResult<DuffingParams> {
+    let line = duffing_line(0, DUFFING, 0.9, 1.5, n);
+    sweep::run(&Duffing, &Settings::default(), &[line], Direction::Both, Some(1e-4), 0)
+}
+
+#[test]
+fn duffing_hysteresis_matches_harmonic_balance() {
+    let (lo, hi) = harmonic_balance_window(DUFFING);
+    let r = duffing_sweep(121);
+    let amp: Vec<_> = r.jumps.iter().filter(|j| j.changed.contains("amplitude")).collect();
+    assert_eq!(amp.len(), 2, "{:#?}", r.jumps);
+    let up = amp.iter().find(|j| j.direction == "up").expect("an up-sweep jump");
+    let down = amp.iter().find(|j| j.direction == "down").expect("a down-sweep jump");
+    // The up-sweep falls off the resonant branch at the upper saddle-node,
+    // the down-sweep jumps onto it at the lower one (first-harmonic balance
+    // is accurate to about 1 % at this amplitude).
+    assert!(up.after.x_rms < up.before.x_rms && down.after.x_rms > down.before.x_rms);
+    assert!((up.omega_jump - hi).abs() < 0.02 * hi, "up {} vs {hi}", up.omega_jump);
+    assert!((down.omega_jump - lo).abs() < 0.02 * lo, "down {} vs {lo}", down.omega_jump);
+    assert!(up.omega_width <= 1e-4 && down.omega_width <= 1e-4);
+    assert_eq!(r.windows.len(), 1, "{:#?}", r.windows);
+    let w = &r.windows[0];
+    assert!((w.omega_lo - lo).abs() < 0.02 && (w.omega_hi - hi).abs() < 0.02, "{w:?} vs ({lo}, {hi})");
+    assert!(w.up.x_rms > 2.0 * w.down.x_rms, "the up-sweep holds the resonant branch");
+}
+
+#[test]
+fn jump_table_is_stable_when_the_step_is_halved() {
+    let coarse = duffing_sweep(61);
+    let fine = duffing_sweep(121);
+    assert_eq!(coarse.jumps.len(), fine.jumps.len());
+    for (c, f) in coarse.jumps.iter().zip(&fine.jumps) {
+        assert_eq!((c.direction, &c.changed), (f.direction, &f.changed));
+        assert!((c.omega_jump - f.omega_jump).abs() < 1e-3, "{} vs {}", c.omega_jump, f.omega_jump);
+    }
+}
+
+fn bits<P>(r: &CaseRecord<P>) -> Vec<u64> {
+    let mut v: Vec<u64> = [r.x_mean, r.x_rms, r.x_std, r.x_min, r.x_max, r.lyap_1, r.lyap_2, r.x_end, r.v_end]
+        .iter()
+        .map(|x| x.to_bits())
+        .collect();
+    v.extend([r.period as u64, r.steps, r.rejected, r.index as u64]);
+    v.extend(r.strobe.iter().flat_map(|s| [s.0.to_bits(), s.1.to_bits()]));
+    v
+}
+
+#[test]
+fn lanes_holding_chains_give_the_rows_of_each_chain_alone() {
+    let lines: Vec<_> = [0.3, 0.4, 0.5]
+        .iter()
+        .enumerate()
+        .map(|(i, &g)| duffing_line(i as u64, DuffingParams { gamma: g, ..DUFFING }, 1.0, 1.4, 9))
+        .collect();
+    let s = Settings::default();
+    let together = sweep::run(&Duffing, &s, &lines, Direction::Both, None, 2);
+    for l in &lines {
+        let alone = sweep::run(&Duffing, &s, std::slice::from_ref(l), Direction::Both, None, 1);
+        let mine: Vec<_> = together.records.iter().filter(|r| r.chain / 2 == l.id).collect();
+        assert_eq!(mine.len(), alone.records.len());
+        for (a, b) in mine.iter().zip(&alone.records) {
+            assert_eq!(bits(a), bits(b), "line {} index {}", l.id, a.index);
+        }
+    }
+}
+
+/// One row of a reference sweep CSV.
+struct RefRow {
+    direction: String,
+    omega: f64,
+    x_rms: f64,
+    regime: String,
+    period: u32,
+    class: String,
+}
+
+fn reference(file: &str) -> Vec<RefRow> {
+    let text = std::fs::read_to_string(format!("{}/tests/data/{file}", env!("CARGO_MANIFEST_DIR")))
+        .expect("reference sweep");
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            RefRow {
+                direction: c[0].into(),
+                omega: c[1].parse().unwrap(),
+                x_rms: c[3].parse().unwrap(),
+                regime: c[7].into(),
+                period: c[8].parse().unwrap(),
+                class: c[12].into(),
+            }
+        })
+        .collect()
+}
+
+/// Run the reference's sweep (relative form, sine STE, ω = 0.01 … 1 step
+/// 0.005, from the static deflection) and compare point by point away from
+/// bifurcations, as the reference's README asks.
+fn check_reference(file: &str, f_p: f64) {
+    let rows = reference(file);
+    let p = Params { f_p, ..Params::paper() };
+    let gear = Gear::new(Form::Relative, Ste::Sine, [&p]);
+    let line = Line {
+        id: 0,
+        value: f_p,
+        points: (0..199).map(|i| Params { omega: 0.01 + 0.005 * i as f64, ..p.clone() }).collect(),
+        start: None,
+    };
+    let r = sweep::run(&gear, &Settings::default(), &[line], Direction::Both, None, 0);
+    let mut compared = 0;
+    for dir in ["up", "down"] {
+        let refs: Vec<&RefRow> = rows.iter().filter(|r| r.direction == dir).collect();
+        let got: Vec<_> = r.records.iter().filter(|c| sweep::direction_of(c.chain) == dir).collect();
+        assert_eq!(refs.len(), got.len());
+        let sig = |r: &RefRow| (r.regime.clone(), r.period, r.class.clone());
+        for (k, (want, have)) in refs.iter().zip(&got).enumerate() {
+            assert!((want.omega - have.params.omega).abs() < 1e-9);
+            // Within ±0.01 of a bifurcation (a change of the reference's
+            // signature) an independent implementation may differ.
+            let near = (k.saturating_sub(2)..(k + 3).min(refs.len())).any(|j| sig(refs[j]) != sig(want));
+            if near {
+                continue;
+            }
+            compared += 1;
+            let ctx = format!("{file} {dir} ω = {}", want.omega);
+            assert_eq!(have.regime.as_str(), want.regime, "{ctx}");
+            assert_eq!(have.period, want.period, "{ctx}");
+            assert_eq!(have.class.as_str(), want.class, "{ctx}");
+            let tol = if want.class == "periodic" { 1e-4 } else { 0.05 };
+            assert!((have.x_rms - want.x_rms).abs() <= tol * want.x_rms, "{ctx}: {} vs {}", have.x_rms, want.x_rms);
+        }
+    }
+    assert!(compared > 300, "{compared} points compared");
+}
+
+#[test]
+fn reference_sweep_paper_preset() {
+    check_reference("paper_fp2.csv", 2.0);
+}
+
+#[test]
+fn reference_sweep_light_load() {
+    // The reference's light load is mean load 0.3 exactly: f_p = 0.3 / 1.75.
+    check_reference("paper_light_fp0.171.csv", 0.3 / 1.75);
+}

@@ -1,0 +1,17 @@
+//! gearscan's integration tests, one binary (`autotests = false`):
+//! one link step on two cores. Modules by theme:
+
+/// The command line as a user runs it, and the corpus of bad input.
+mod cli;
+/// Case builders, runners and the bitwise record comparison.
+mod common;
+/// Lanes vs scalar, batch independence, padding, permutations, chains.
+mod invariants;
+/// Exact linear response, form equivalence, Lyapunov sum, order, divergence.
+mod physics;
+/// `tests/data/points.json`: observables of an independent implementation.
+mod reference;
+/// kill -9 and resume, Ctrl-C, shards, the Slurm script.
+mod resume;
+/// Sweeps: Duffing hysteresis vs harmonic balance, grid refinement, lanes, reference sweeps.
+mod sweeps;
