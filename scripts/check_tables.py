@@ -70,15 +70,58 @@ REQUIRED = {
         "x": "float",
         "v": "float",
     },
+    "basins": {
+        "omega": "float",
+        "ix": "uint",
+        "iv": "uint",
+        "x0": "float",
+        "v0": "float",
+        "label": "float",
+        "period": "uint",
+        "class": "str",
+        "x_rms": "float",
+        "periods": "uint",
+        "rounds": "uint",
+    },
+    "attractors": {
+        "omega": "float",
+        "label": "float",
+        "period": "uint",
+        "regime": "str",
+        "class": "str",
+        "x_mean": "float",
+        "x_rms": "float",
+        "x_min": "float",
+        "x_max": "float",
+        "lyap_1": "float",
+        "basin_fraction": "float",
+        "count": "uint",
+        "x0": "float",
+        "v0": "float",
+        "orbit_x": "str",
+        "orbit_v": "str",
+    },
+    "trace": {
+        "t": "float",
+        "period": "uint",
+        "phase": "float",
+        "x": "float",
+        "xd": "float",
+        "y": "float",
+        "yd": "float",
+        "e": "float",
+        "contact": "str",
+    },
 }
 
-# The names gearscan writes into its text columns (record.rs, model.rs).
+# The names gearscan writes into its text columns (record.rs, model.rs, trace.rs).
 KNOWN_VALUES = {
     "form": {"relative", "absolute"},
     "ste": {"sine", "parabolic"},
     "regime": {"no_impact", "single_sided", "double_sided", "unbounded"},
     "class": {"periodic", "quasi_periodic", "chaotic", "unconverged", "aperiodic", "unbounded"},
     "status": {"ok", "diverged", "stalled"},
+    "contact": {"back", "free", "drive"},
 }
 
 DUCKDB_TYPES = {

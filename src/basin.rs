@@ -48,8 +48,10 @@ pub const OBSERVE_RECORD: u32 = 400;
 /// [`crate::sweep::ATTRACTOR_TOL`]).
 pub const TOL: f64 = 1e-3;
 /// Largest relative centroid distance at which an attractor at one ω
-/// continues one at the previous ω ([`continue_labels`]).
-pub const MATCH_TOL: f64 = 0.1;
+/// continues one at the previous ω ([`continue_labels`]): the values of a
+/// range should be close enough that an attractor moves by less than this
+/// fraction of its size from one to the next.
+pub const MATCH_TOL: f64 = 0.3;
 /// Points per axis of the default grid for one ω.
 pub const GRID_POINTS: usize = 100;
 /// Points per axis of the default grid for a range of ω.
@@ -291,13 +293,34 @@ pub fn label<P>(records: &[CaseRecord<P>], tol: f64) -> (Vec<i64>, Vec<usize>) {
 /// settled after the last round is labelled [`UNSETTLED`].
 ///
 /// # Method
-/// Rounds: every start runs one round of `opts.settings` (transient, then
-/// record) as a one-case chain; starts that are `ok` but not periodic
-/// continue from their final state at phase 0 for another round, up to
-/// `opts.rounds` rounds (Lyapunov exponents on, if the settings have them,
-/// only in the last round, where they tell chaotic from unconverged). A
-/// case's final round is then labelled by [`label`], and each attractor's
-/// first start is observed once more from its settled state.
+/// 1. Rounds. Every start runs one round of `opts.settings` (its transient,
+///    then its record) as a one-case [`Chain`], all in lanes. A start that
+///    is `ok` but not periodic continues from its final state at phase 0
+///    for another round, up to `opts.rounds` rounds; its last round is what
+///    is labelled. Results depend only on the start, never on the lanes or
+///    threads ([`crate::run`]).
+/// 2. Labels. The last rounds are labelled in start order by [`label`]
+///    (cyclic shifts of a periodic orbit are one attractor; non-periodic
+///    ones are matched by the region their strobe samples fill).
+/// 3. Observation. Each label's first start is run once more from its
+///    settled state: one round's transient, then
+///    max([`Options::observe_record`], the round's record) periods. The observation is
+///    what the label is known by (its `record` and `orbit`), so that a
+///    chaotic attractor is judged on hundreds of samples, not one round's.
+/// 4. Merging. Labels whose observations are one attractor (by the rule of
+///    [`label`]) are merged into the earliest: this joins the pieces a
+///    chaotic attractor's noisy short records fall into, and a slow
+///    transient that looked non-periodic with the periodic orbit it
+///    reaches. A non-periodic label whose observation does not settle is
+///    dropped (its starts become [`UNSETTLED`]). Surviving labels are
+///    renumbered by first appearance, so labels stay a function of the
+///    starts alone.
+///
+/// # References
+/// Basins of attraction by labelling the attractor each initial condition
+/// reaches, as in Attractors.jl (G. Datseris, A. Wagemakers, *Effortless
+/// estimation of basins of attraction*, Chaos 32 (2022) 023104), here with
+/// strobe orbits matched directly instead of a recurrence grid.
 pub fn basin<M: Oscillator>(
     model: &M,
     opts: &Options,
@@ -347,30 +370,42 @@ pub fn basin<M: Oscillator>(
     let observed = observe(model, opts, p, &records, &first, threads);
     cases += observed.len();
     // What each label is known by: its observation when that settled (it
-    // always should: it starts on the attractor), else its first record.
-    let known: Vec<(&CaseRecord<M::Params>, Vec<(f64, f64)>)> = first
+    // should: it starts on the attractor); else a periodic label its first
+    // record, while a non-periodic one whose observation turned out
+    // unconverged (a slow transient, not an attractor) is dropped.
+    let known: Vec<Option<(&CaseRecord<M::Params>, Vec<(f64, f64)>)>> = first
         .iter()
         .zip(&observed)
         .map(|(&ic, obs)| {
-            let r = if settled(obs) { obs } else { &records[ic] };
-            (r, attractor_orbit(r, opts.tol))
+            let r = if settled(obs) {
+                obs
+            } else if records[ic].period > 0 {
+                &records[ic]
+            } else {
+                return None;
+            };
+            Some((r, attractor_orbit(r, opts.tol)))
         })
         .collect();
     // Merge labels whose observations are one attractor into the earliest.
-    let mut target: Vec<usize> = Vec::with_capacity(first.len());
-    for (j, (rj, oj)) in known.iter().enumerate() {
-        let into = (0..j)
-            .filter(|&i| target[i] == i)
-            .find(|&i| same(known[i].0, &known[i].1, rj, oj, opts.tol));
-        target.push(into.unwrap_or(j));
+    let mut target: Vec<Option<usize>> = Vec::with_capacity(first.len());
+    for (j, kj) in known.iter().enumerate() {
+        let Some((rj, oj)) = kj else {
+            target.push(None);
+            continue;
+        };
+        let into = (0..j).filter(|&i| target[i] == Some(i)).find(|&i| {
+            let (ri, oi) = known[i].as_ref().expect("a survivor is known");
+            same(ri, oi, rj, oj, opts.tol)
+        });
+        target.push(Some(into.unwrap_or(j)));
     }
-    let survivors: Vec<usize> = (0..first.len()).filter(|&i| target[i] == i).collect();
+    let survivors: Vec<usize> = (0..first.len()).filter(|&i| target[i] == Some(i)).collect();
     let new_label = |old: i64| -> i64 {
-        if old == UNSETTLED {
-            return UNSETTLED;
+        match usize::try_from(old - 1).ok().and_then(|k| target[k]) {
+            Some(t) => survivors.iter().position(|&s| s == t).expect("a survivor") as i64 + 1,
+            None => UNSETTLED,
         }
-        let t = target[old as usize - 1];
-        survivors.iter().position(|&s| s == t).expect("a survivor") as i64 + 1
     };
     let labels: Vec<i64> = labels.into_iter().map(new_label).collect();
     let outcomes: Vec<Outcome> = records
@@ -392,13 +427,14 @@ pub fn basin<M: Oscillator>(
         .enumerate()
         .map(|(k, &i)| {
             let label = k as i64 + 1;
+            let (r, orbit) = known[i].as_ref().expect("a survivor is known");
             Attractor {
                 label,
-                period: period_of(known[i].0, opts.tol),
+                period: period_of(r, opts.tol),
                 count: labels.iter().filter(|&&l| l == label).count(),
                 ic: first[i],
                 record: observed[i].clone(),
-                orbit: known[i].1.clone(),
+                orbit: orbit.clone(),
             }
         })
         .collect();
@@ -454,6 +490,14 @@ pub fn basins<M: Oscillator>(
     out
 }
 
+/// The matching distance of [`continue_labels`]: the relative
+/// [`centroid_distance`] of the two orbits, in tier 0 when both are
+/// periodic with one period (the preferred continuation), else in tier 1.
+pub fn continuation_distance<P>(a: &Attractor<P>, b: &Attractor<P>) -> (u8, f64) {
+    let tier = u8::from(!(a.period > 0 && a.period == b.period));
+    (tier, centroid_distance(&a.orbit, &b.orbit))
+}
+
 /// Make labels consistent along a sequence of basins (neighbouring
 /// parameter values): an attractor keeps the label of the attractor it
 /// continues at the previous value; attractors that continue none get new
@@ -464,9 +508,12 @@ pub fn basins<M: Oscillator>(
 /// `MatchBySSSetDistance(Centroid())` and a threshold: between values k and
 /// k + 1, every pair (attractor at k + 1, attractor at k) whose strobe
 /// orbits have a relative centroid distance ([`centroid_distance`]) of at
-/// most `match_tol` is a candidate; candidates are taken greedily from the
-/// nearest, each attractor used at most once on either side (ties broken by
-/// label order). Unmatched attractors at k + 1 get fresh labels in their
+/// most `match_tol` is a candidate. Candidates are taken greedily, pairs of
+/// periodic orbits of one period first, then any other (which follows a
+/// branch through a period doubling or into chaos), the nearest first
+/// within each tier ([`continuation_distance`]), each attractor used at
+/// most once on either side (ties broken by label order). Unmatched
+/// attractors at k + 1 get fresh labels in their
 /// label order. Outcomes are relabelled to match and the attractors sorted
 /// by label.
 ///
@@ -485,16 +532,20 @@ pub fn continue_labels<P>(basins: &mut [Basin<P>], match_tol: f64) {
         let mut pairs = Vec::new();
         for (j, a) in cur.attractors.iter().enumerate() {
             for (i, b) in prev.attractors.iter().enumerate() {
-                let d = centroid_distance(&a.orbit, &b.orbit);
+                let (tier, d) = continuation_distance(a, b);
                 if d <= match_tol {
-                    pairs.push((d, j, i));
+                    pairs.push((tier, d, j, i));
                 }
             }
         }
-        pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+        pairs.sort_by(|x, y| {
+            (x.0.cmp(&y.0))
+                .then(x.1.total_cmp(&y.1))
+                .then((x.2, x.3).cmp(&(y.2, y.3)))
+        });
         let mut new: Vec<Option<i64>> = vec![None; cur.attractors.len()];
         let mut used = vec![false; prev.attractors.len()];
-        for (_, j, i) in pairs {
+        for (_, _, j, i) in pairs {
             if new[j].is_none() && !used[i] {
                 new[j] = Some(prev.attractors[i].label);
                 used[i] = true;
@@ -934,6 +985,25 @@ mod explore2 {
             let r = collect::<Wide, _>(&m, &set, &[Chain { id: 0, points: vec![p.clone()], start: Some(st) }], 1).pop().unwrap();
             let noise = (200..r.strobe.len() - 2).map(|k| (r.strobe[k + 2].0 - r.strobe[k].0).abs()).fold(0.0f64, f64::max);
             eprintln!("lyap {lyap} tol {tol:e}: noise {noise:.1e} steps {} rejected {}", r.steps, r.rejected);
+        }
+    }
+}
+
+#[cfg(test)]
+mod explore3 {
+    use super::*;
+    use crate::zoo::{Duffing, DuffingParams};
+
+    #[test]
+    #[ignore = "exploration"]
+    fn explore3() {
+        let opts = Options::new(&Settings::default());
+        let g = IcGrid { x0: Range { start: -5.0, stop: 5.0, count: 16 }, v0: Range { start: -5.0, stop: 5.0, count: 16 } };
+        let bs: Vec<_> = [1.17, 1.19, 1.2, 1.21, 1.23, 1.25, 1.27].iter().map(|&w| basin(&Duffing, &opts, &DuffingParams { omega: w, delta: 0.1, alpha: 1.0, beta: 0.05, gamma: 0.5 }, &g.points(), 0)).collect();
+        for k in 1..bs.len() {
+            for a in &bs[k].attractors { for b in &bs[k-1].attractors {
+                eprintln!("ω {} l{} (x_rms {:.3} orbit {:?}) vs l{} (x_rms {:.3} {:?}): {:?} centroid {:.3}", bs[k].params.omega, a.label, a.record.x_rms, a.orbit, b.label, b.record.x_rms, b.orbit, continuation_distance(a, b), centroid_distance(&a.orbit, &b.orbit));
+            }}
         }
     }
 }

@@ -465,7 +465,7 @@ pub struct BasinArgs {
     #[arg(long)]
     pub tol: Option<f64>,
     /// Continuation across ω: largest centroid distance (relative to the
-    /// orbits' size) at which an attractor continues one at the previous ω [default: 0.1].
+    /// orbits' size) at which an attractor continues one at the previous ω [default: 0.3].
     #[arg(long)]
     pub match_tol: Option<f64>,
     /// Output directory (must not exist or be empty) [default: gearscan-out/basin-<time>].

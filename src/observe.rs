@@ -119,13 +119,18 @@ mod tests {
             v: -t.sin(),
             a: -t.cos(),
         };
+        // Quintic Hermite error ≤ max|x⁽⁶⁾| (h/2)⁶ / 6!: 3.4e-7 at h = 0.5,
+        // 2.2e-11 at h = 0.1.
         let (has, x) = interior_extremum(0.5, &jet(-0.3), &jet(0.2));
         assert!(has);
-        assert!((x - 1.0).abs() < 1e-9, "{x}");
+        assert!((x - 1.0).abs() < 3.5e-7, "{x}");
+        let (has, x) = interior_extremum(0.1, &jet(-0.06), &jet(0.04));
+        assert!(has);
+        assert!((x - 1.0).abs() < 3e-11, "{x}");
         let mut r = Recorder::<f64>::default();
         r.reset_lane(0, jet(-0.3).x);
         r.step(true, 0.5, &jet(-0.3), &jet(0.2));
-        assert!((r.x_max - 1.0).abs() < 1e-9);
+        assert!((r.x_max - 1.0).abs() < 3.5e-7);
         assert_eq!(r.impacts, 0.0);
     }
 

@@ -86,14 +86,33 @@ struct Stepper {
 /// collapsing step or more than `settings.max_steps` steps with `Stalled`.
 ///
 /// # Method
-/// Scalar Dormand–Prince 5(4) ([`dp5_step`]) on the model's state (y, y′),
-/// with the lane integrator's step controller and error norm, at the
-/// tolerances of `settings.method` ([`RK4_TRACE_TOL`] under RK4). Every step
-/// is clipped to land on the next output time, on τ = T/2 (where y′ takes
-/// the model's half-period jump) and on τ = 0, like [`crate::run`]'s lanes,
-/// so the samples at phase 0 are the strobe samples up to the integration
-/// error.
+/// Scalar Dormand–Prince 5(4) ([`dp5_step`]) with the lane integrator's
+/// step controller and error norm, at the tolerances of `settings.method`
+/// ([`RK4_TRACE_TOL`] under RK4), on the same state as the lanes: (y, y′),
+/// and with `settings.lyapunov` also two tangent vectors (renormalised every
+/// period), whose error control refines the steps where x crosses the
+/// backlash edge exactly as in [`crate::run`]. Every step is clipped to land
+/// on the next output time, on τ = T/2 (where y′ takes the model's
+/// half-period jump) and on τ = 0, so the samples at phase 0 are the strobe
+/// samples of the lanes up to the integration error.
 pub fn trace<M: Oscillator>(
+    model: &M,
+    p: &M::Params,
+    settings: &Settings,
+    start: (f64, f64),
+    skip: u32,
+    periods: u32,
+    per_period: u32,
+) -> Trace {
+    if settings.lyapunov {
+        trace_n::<M, 6>(model, p, settings, start, skip, periods, per_period)
+    } else {
+        trace_n::<M, 2>(model, p, settings, start, skip, periods, per_period)
+    }
+}
+
+/// [`trace`] on a state of `N` components: y, y′ and (N = 6) two tangents.
+fn trace_n<M: Oscillator, const N: usize>(
     model: &M,
     p: &M::Params,
     settings: &Settings,
@@ -111,12 +130,27 @@ pub fn trace<M: Oscillator>(
     let half = 0.5 * t_per;
     let mut lanes = model.new_lanes::<f64>();
     model.load(&mut lanes, 0, p);
-    let f = |t: f64, s: &[f64; 2]| {
+    let f = |t: f64, s: &[f64; N]| {
         let e = model.eval(&lanes, t, s[0], s[1]);
-        ([s[1], e.acc], e)
+        let mut d = [0.0; N];
+        d[0] = s[1];
+        d[1] = e.acc;
+        if N == 6 {
+            d[2] = s[3];
+            d[3] = e.dacc_dy.mul_add(s[2], e.dacc_dv * s[3]);
+            d[4] = s[5];
+            d[5] = e.dacc_dy.mul_add(s[4], e.dacc_dv * s[5]);
+        }
+        (d, e)
     };
     let (y0, v0) = model.to_state(p, start.0, start.1);
-    let mut y = [y0, v0];
+    let mut y = [0.0; N];
+    y[0] = y0;
+    y[1] = v0;
+    if N == 6 {
+        y[2] = 1.0;
+        y[5] = 1.0;
+    }
     let mut tau = 0.0;
     let mut k1 = f(tau, &y).0;
     let jump = model.half_jump(p).unwrap_or(0.0);
@@ -146,25 +180,24 @@ pub fn trace<M: Oscillator>(
             -((n - j) as f64) * t_per / n as f64
         }
     };
+    let sample = |period: u32, phase: f64, tau: f64, y: &[f64; N]| {
+        let e = model.eval(&lanes, tau, y[0], y[1]);
+        TracePoint {
+            t: (period as f64 + phase) * t_per,
+            period,
+            phase,
+            tau,
+            x: e.x,
+            xd: e.xd,
+        }
+    };
     'periods: for k in 0..skip + periods {
         let out = k >= skip;
         let w = k.saturating_sub(skip);
-        let emit = |j: u32, tau: f64, y: &[f64; 2], points: &mut Vec<TracePoint>| {
-            let e = model.eval(&lanes, tau, y[0], y[1]);
-            let phase = j as f64 / n as f64;
-            points.push(TracePoint {
-                t: (w as f64 + phase) * t_per,
-                period: w,
-                phase,
-                tau,
-                x: e.x,
-                xd: e.xd,
-            });
-        };
         if out {
-            emit(0, tau, &y, &mut points);
+            points.push(sample(w, 0.0, tau, &y));
         }
-        let mut go = |target: f64, tau: &mut f64, y: &mut [f64; 2], k1: &mut [f64; 2]| {
+        let mut go = |target: f64, tau: &mut f64, y: &mut [f64; N], k1: &mut [f64; N]| {
             advance(&f, &mut st, tau, y, k1, target)
         };
         for &j in if out { &first_half[..] } else { &[] } {
@@ -172,7 +205,7 @@ pub fn trace<M: Oscillator>(
                 status = s;
                 break 'periods;
             }
-            emit(j, tau, &y, &mut points);
+            points.push(sample(w, j as f64 / n as f64, tau, &y));
         }
         if let Err(s) = go(half, &mut tau, &mut y, &mut k1) {
             status = s;
@@ -186,23 +219,19 @@ pub fn trace<M: Oscillator>(
                 status = s;
                 break 'periods;
             }
-            emit(j, tau, &y, &mut points);
+            points.push(sample(w, j as f64 / n as f64, tau, &y));
         }
         if let Err(s) = go(0.0, &mut tau, &mut y, &mut k1) {
             status = s;
             break 'periods;
         }
         tau = 0.0;
+        if N == 6 {
+            orthonormalize(&mut y);
+            k1 = f(tau, &y).0;
+        }
         if out && k + 1 == skip + periods {
-            let e = model.eval(&lanes, tau, y[0], y[1]);
-            points.push(TracePoint {
-                t: periods as f64 * t_per,
-                period: periods,
-                phase: 0.0,
-                tau,
-                x: e.x,
-                xd: e.xd,
-            });
+            points.push(sample(periods, 0.0, tau, &y));
         }
     }
     Trace {
@@ -213,24 +242,39 @@ pub fn trace<M: Oscillator>(
     }
 }
 
+/// Gram–Schmidt on the two tangent vectors (components 2..6), as the lanes
+/// do once per period.
+fn orthonormalize<const N: usize>(y: &mut [f64; N]) {
+    let (ax, av, bx, bv) = (y[2], y[3], y[4], y[5]);
+    let r1 = ax.hypot(av);
+    let (qx, qv) = (ax / r1, av / r1);
+    let d = bx * qx + bv * qv;
+    let (cx, cv) = (bx - d * qx, bv - d * qv);
+    let r2 = cx.hypot(cv);
+    y[2] = qx;
+    y[3] = qv;
+    y[4] = cx / r2;
+    y[5] = cv / r2;
+}
+
 /// Step from `tau` to exactly `target` (≥ `tau`), as the lanes do: a step
 /// that would leave a sliver is stretched to land.
-fn advance<E>(
-    f: &impl Fn(f64, &[f64; 2]) -> ([f64; 2], E),
+fn advance<E, const N: usize>(
+    f: &impl Fn(f64, &[f64; N]) -> ([f64; N], E),
     st: &mut Stepper,
     tau: &mut f64,
-    y: &mut [f64; 2],
-    k1: &mut [f64; 2],
+    y: &mut [f64; N],
+    k1: &mut [f64; N],
     target: f64,
 ) -> std::result::Result<(), Status> {
-    let mut f = |t: f64, s: &[f64; 2]| f(t, s);
+    let mut f = |t: f64, s: &[f64; N]| f(t, s);
     while *tau < target {
         let rem = target - *tau;
         let land = st.h * 1.01 >= rem;
         let h = if land { rem } else { st.h };
         let t_end = if land { target } else { *tau + h };
         let end = dp5_step(&mut f, *tau, h, t_end, y, k1);
-        let errn = error_norm(&end.err, y, &end.y, 2, st.rtol, st.atol);
+        let errn = error_norm(&end.err, y, &end.y, N, st.rtol, st.atol);
         let accept = errn <= 1.0;
         let hn = next_step(h, errn, st.rejected);
         let hn = if accept && land { hn.max(st.h) } else { hn };

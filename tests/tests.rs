@@ -1,6 +1,9 @@
 //! gearscan's integration tests, one binary (`autotests = false`):
 //! one link step on two cores. Modules by theme:
 
+/// Basins of attraction, label continuation across ω, traces, and the
+/// `basin`, `bifurcation` and `trace` commands.
+mod basins;
 /// The command line as a user runs it, and the corpus of bad input.
 mod cli;
 /// Case builders, runners and the bitwise record comparison.

@@ -8,11 +8,15 @@ use crate::record::{CaseRecord, Status};
 
 /// Smallest intersection-over-union of the strobe boxes of two non-periodic
 /// cases that still counts as the same attractor (see [`same_attractor`]).
-pub const BOX_IOU: f64 = 0.5;
+/// Lenient: 64–100 strobe samples of a chaotic attractor cover its box only
+/// roughly.
+pub const BOX_IOU: f64 = 0.3;
 
 /// Largest relative difference of x_rms of two non-periodic cases that still
-/// counts as the same attractor (see [`same_attractor`]).
-pub const RMS_REL: f64 = 0.05;
+/// counts as the same attractor (see [`same_attractor`]). The x_rms of a
+/// chaotic attractor over 100 periods scatters by several per cent from
+/// record to record (the reference's 1000-period tolerance is 3 %).
+pub const RMS_REL: f64 = 0.1;
 
 /// Distance between two periodic strobe orbits given as one period each.
 ///
@@ -83,7 +87,7 @@ pub fn orbit_scale(samples: &[(f64, f64)]) -> f64 {
 ///   [min x′, max x′]` over all its samples is widened by `tol · scale` on
 ///   every side (so a degenerate box still has an area), and the two cases
 ///   are the same iff the boxes' intersection-over-union is at least
-///   [`BOX_IOU`] (0.5) AND their x_rms differ by at most [`RMS_REL`] (5 %)
+///   [`BOX_IOU`] (0.3) AND their x_rms differ by at most [`RMS_REL`] (10 %)
 ///   of the larger. When neither case has strobe samples only the x_rms test
 ///   applies; when just one has, they are different.
 pub fn same_attractor<P>(a: &CaseRecord<P>, b: &CaseRecord<P>, tol: f64) -> bool {
