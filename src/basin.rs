@@ -217,7 +217,13 @@ pub fn period_of<P>(r: &CaseRecord<P>, tol: f64) -> u32 {
 
 /// Whether two settled records with orbits `oa`, `ob` ([`attractor_orbit`])
 /// are one attractor (see [`label`]).
-fn same<P>(a: &CaseRecord<P>, oa: &[(f64, f64)], b: &CaseRecord<P>, ob: &[(f64, f64)], tol: f64) -> bool {
+fn same<P>(
+    a: &CaseRecord<P>,
+    oa: &[(f64, f64)],
+    b: &CaseRecord<P>,
+    ob: &[(f64, f64)],
+    tol: f64,
+) -> bool {
     match (a.period > 0, b.period > 0) {
         (true, true) => {
             oa.len() == ob.len()
@@ -607,7 +613,12 @@ pub fn response_grid<M: Oscillator>(
             start,
         })
         .collect();
-    let mut bx = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+    let mut bx = [
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
     for r in collect::<Wide, M>(model, &s, &chains, threads) {
         if r.status != Status::Ok {
             continue;
@@ -681,10 +692,7 @@ impl Spec {
         };
         let x = self.x0.map(|r| r.count);
         let v = self.v0.map(|r| r.count);
-        (
-            x.or(v).unwrap_or(default),
-            v.or(x).unwrap_or(default),
-        )
+        (x.or(v).unwrap_or(default), v.or(x).unwrap_or(default))
     }
 
     /// Check the ranges, tolerances and the size (`force` lifts the limit).
@@ -715,11 +723,7 @@ impl Spec {
             }
         }
         let (nx, nv) = self.counts();
-        let cases = self
-            .omega
-            .count
-            .saturating_mul(nx)
-            .saturating_mul(nv);
+        let cases = self.omega.count.saturating_mul(nx).saturating_mul(nv);
         if !force && cases > MAX_CASES {
             return Err(Error::TooLarge {
                 what: "the number of initial conditions".into(),
@@ -803,7 +807,13 @@ pub fn job(s: &Scenario, spec: &Spec, out: &Path, threads: usize) -> Result<Basi
     let part = "part-00000";
     let files = vec![
         output::write_table(out, "basins", part, &basins_columns(&grid, &basins), &meta)?,
-        output::write_table(out, "attractors", part, &attractors_columns(&grid, &basins), &meta)?,
+        output::write_table(
+            out,
+            "attractors",
+            part,
+            &attractors_columns(&grid, &basins),
+            &meta,
+        )?,
     ];
     Ok(BasinResult {
         grid,
@@ -871,7 +881,10 @@ pub fn basins_columns(grid: &IcGrid, basins: &[Basin<Params>]) -> Vec<Column> {
         f64s("v0", rows.iter().map(|r| pts[r.1].1).collect()),
         labels("label", rows.iter().map(|r| r.2.label).collect()),
         u32s("period", rows.iter().map(|r| r.2.period).collect()),
-        strs("class", rows.iter().map(|r| r.2.class.to_string()).collect()),
+        strs(
+            "class",
+            rows.iter().map(|r| r.2.class.to_string()).collect(),
+        ),
         f64s("x_rms", rows.iter().map(|r| r.2.x_rms).collect()),
         u32s("periods", rows.iter().map(|r| r.2.periods).collect()),
         u32s("rounds", rows.iter().map(|r| r.2.rounds).collect()),
@@ -898,8 +911,14 @@ pub fn attractors_columns(grid: &IcGrid, basins: &[Basin<Params>]) -> Vec<Column
         f64s("omega", rows.iter().map(|r| r.0.params.omega).collect()),
         labels("label", rows.iter().map(|r| r.1.label).collect()),
         u32s("period", rows.iter().map(|r| r.1.period).collect()),
-        strs("regime", rows.iter().map(|r| r.1.record.regime.to_string()).collect()),
-        strs("class", rows.iter().map(|r| r.1.record.class.to_string()).collect()),
+        strs(
+            "regime",
+            rows.iter().map(|r| r.1.record.regime.to_string()).collect(),
+        ),
+        strs(
+            "class",
+            rows.iter().map(|r| r.1.record.class.to_string()).collect(),
+        ),
         f64s("x_mean", rec(|r| r.x_mean)),
         f64s("x_rms", rec(|r| r.x_rms)),
         f64s("x_min", rec(|r| r.x_min)),
@@ -920,90 +939,4 @@ pub fn attractors_columns(grid: &IcGrid, basins: &[Basin<Params>]) -> Vec<Column
         strs("orbit_x", json(|p| p.0)),
         strs("orbit_v", json(|p| p.1)),
     ]
-}
-
-#[cfg(test)]
-mod explore {
-    use super::*;
-
-    #[test]
-    #[ignore = "exploration"]
-    fn explore() {
-        let n: usize = std::env::var("N").ok().and_then(|v| v.parse().ok()).unwrap_or(40);
-        let omega: f64 = std::env::var("W").ok().and_then(|v| v.parse().ok()).unwrap_or(0.78);
-        let mut s = crate::scenario::Scenario::from_preset("paper-light").unwrap();
-        s.params.omega = omega;
-        let p = s.params.clone();
-        let m = gear(&s, std::slice::from_ref(&p));
-        let t = Instant::now();
-        let g = response_grid(&m, &s.settings, std::slice::from_ref(&p), None, (n, n), 2);
-        eprintln!("grid {:?} in {:?}", g, t.elapsed());
-        let mut opts = Options::new(&s.settings);
-        if let Ok(v) = std::env::var("T") { opts.settings.transient = Periods::Fixed(v.parse().unwrap()); }
-        if let Ok(v) = std::env::var("R") { opts.settings.record = Periods::Fixed(v.parse().unwrap()); }
-        if let Ok(v) = std::env::var("ROUNDS") { opts.rounds = v.parse().unwrap(); }
-        if let Ok(v) = std::env::var("TOL") { let t: f64 = v.parse().unwrap(); opts.settings.method = crate::run::Method::Dp54 { rtol: t, atol: t }; }
-        if let Ok(v) = std::env::var("LY") { opts.settings.lyapunov = v == "1"; }
-        let t = Instant::now();
-        let b = basin(&m, &opts, &p, &g.points(), 2);
-        let el = t.elapsed();
-        eprintln!("{} ICs, {} cases in {:?} ({:.0} IC/s)", b.outcomes.len(), b.cases, el, b.outcomes.len() as f64 / el.as_secs_f64());
-        for a in &b.attractors {
-            eprintln!("label {} count {} frac {:.4} period {} class {} x_rms {:.4} lyap {:.4} orbit {:?}", a.label, a.count, b.fraction(a.label), a.record.period, a.record.class, a.record.x_rms, a.record.lyap_1, &a.orbit[..a.orbit.len().min(4)]);
-        }
-        let mut rounds = std::collections::BTreeMap::new();
-        for o in &b.outcomes { *rounds.entry((o.rounds, o.label)).or_insert(0) += 1; }
-        eprintln!("unsettled {} rounds/label {:?}", b.unsettled(), rounds);
-        for a in &b.attractors {
-            let ch = [Chain { id: 0, points: vec![p.clone()], start: Some(g.points()[a.ic]) }];
-            let mut r = collect::<Wide, _>(&m, &opts.settings, &ch, 1).pop().unwrap();
-            for _ in 1..b.outcomes[a.ic].rounds { r = collect::<Wide, _>(&m, &opts.settings, &[Chain { id: 0, points: vec![p.clone()], start: Some((r.x_end, r.v_end)) }], 1).pop().unwrap(); }
-            let n = r.strobe.len();
-            eprintln!("first of {}: period {} class {:?} tail {:?} head {:?}", a.label, r.period, r.class, &r.strobe[n-4..], &r.strobe[..4]);
-        }
-    }
-}
-
-#[cfg(test)]
-mod explore2 {
-    use super::*;
-
-    #[test]
-    #[ignore = "exploration"]
-    fn explore2() {
-        let mut s = crate::scenario::Scenario::from_preset("paper-light").unwrap();
-        s.params.omega = 0.78;
-        let p = s.params.clone();
-        let m = gear(&s, std::slice::from_ref(&p));
-        let g = response_grid(&m, &s.settings, std::slice::from_ref(&p), None, (40, 40), 2);
-        let opts = Options::new(&s.settings);
-        let b = basin(&m, &opts, &p, &g.points(), 2);
-        let ic = b.attractors[0].ic;
-        let st = g.points()[ic];
-        for (lyap, tol) in [(false, 1e-8), (false, 1e-9), (false, 1e-10), (false, 1e-11), (true, 1e-8), (true, 1e-7), (true, 1e-6)] {
-            let set = Settings { transient: Periods::Fixed(0), record: Periods::Fixed(400), lyapunov: lyap, method: crate::run::Method::Dp54 { rtol: tol, atol: tol }, ..s.settings.clone() };
-            let r = collect::<Wide, _>(&m, &set, &[Chain { id: 0, points: vec![p.clone()], start: Some(st) }], 1).pop().unwrap();
-            let noise = (200..r.strobe.len() - 2).map(|k| (r.strobe[k + 2].0 - r.strobe[k].0).abs()).fold(0.0f64, f64::max);
-            eprintln!("lyap {lyap} tol {tol:e}: noise {noise:.1e} steps {} rejected {}", r.steps, r.rejected);
-        }
-    }
-}
-
-#[cfg(test)]
-mod explore3 {
-    use super::*;
-    use crate::zoo::{Duffing, DuffingParams};
-
-    #[test]
-    #[ignore = "exploration"]
-    fn explore3() {
-        let opts = Options::new(&Settings::default());
-        let g = IcGrid { x0: Range { start: -5.0, stop: 5.0, count: 16 }, v0: Range { start: -5.0, stop: 5.0, count: 16 } };
-        let bs: Vec<_> = [1.17, 1.19, 1.2, 1.21, 1.23, 1.25, 1.27].iter().map(|&w| basin(&Duffing, &opts, &DuffingParams { omega: w, delta: 0.1, alpha: 1.0, beta: 0.05, gamma: 0.5 }, &g.points(), 0)).collect();
-        for k in 1..bs.len() {
-            for a in &bs[k].attractors { for b in &bs[k-1].attractors {
-                eprintln!("ω {} l{} (x_rms {:.3} orbit {:?}) vs l{} (x_rms {:.3} {:?}): {:?} centroid {:.3}", bs[k].params.omega, a.label, a.record.x_rms, a.orbit, b.label, b.record.x_rms, b.orbit, continuation_distance(a, b), centroid_distance(&a.orbit, &b.orbit));
-            }}
-        }
-    }
 }

@@ -154,7 +154,7 @@ pub struct RunFlags {
     /// Run only shard I of N (chunks with id % N == I), e.g. --shard 3/8.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
-    /// No progress output.
+    /// No progress output (the final summary is still printed).
     #[arg(long, short)]
     pub quiet: bool,
     /// Print the number of cases and chunks and an estimated run time, then stop.

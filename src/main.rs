@@ -108,7 +108,7 @@ fn write_run(what: &str, s: &Scenario, out: &Path, threads: usize, flags: &cli::
     };
     let outcome = gearscan::scan::run(s, out, &o)?;
     progress.finish();
-    report::outcome(what, s, &outcome, out, shard, flags.quiet);
+    report::outcome(what, s, &outcome, out, shard);
     if outcome.interrupted {
         return Err(Interrupted(report::resume_command(out, shard)).into());
     }

@@ -391,6 +391,190 @@ pub fn prepare_output_dir(path: &Path) -> Result<()> {
         .map_err(|e| refuse(format!("is not writable: {e}")))
 }
 
+/// The Parquet files of table `table` in `dir` (`DIR/<table>/*.parquet`),
+/// in name order; hidden files (a writer's temporary files) are skipped.
+///
+/// Returns an empty list when the table's folder does not exist, and an
+/// error ([`Error::Parse`]) when it exists but cannot be listed.
+pub fn table_files(dir: &Path, table: &str) -> Result<Vec<PathBuf>> {
+    let folder = dir.join(table);
+    if !folder.is_dir() {
+        return Ok(Vec::new());
+    }
+    let bad = |why: String| Error::Parse {
+        name: table.to_string(),
+        text: folder.display().to_string(),
+        why,
+    };
+    let mut files = Vec::new();
+    for entry in fs::read_dir(&folder).map_err(|e| bad(format!("cannot list: {e}")))? {
+        let path = entry.map_err(|e| bad(format!("cannot list: {e}")))?.path();
+        let name = path.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
+        if name.ends_with(".parquet") && !name.starts_with('.') && path.is_file() {
+            files.push(path);
+        }
+    }
+    files.sort();
+    Ok(files)
+}
+
+/// Read every file of table `table` in `dir` ([`table_files`], in name
+/// order) into one table of the crate's own column types: the rows of the
+/// files one after the other, the columns in the first file's order.
+///
+/// UInt32, UInt64, Float64 and Utf8 columns come back as the [`Values`]
+/// variants the writers use; signed integer and Float32 columns (written by
+/// other tools) as `F64`. A null reads as NaN, 0 or "" (gearscan writes
+/// none). Returns [`Error::Parse`], naming the file, for a table with no
+/// files, a file that is not Parquet, an unsupported column type, or files
+/// whose columns differ.
+pub fn read_table(dir: &Path, table: &str) -> Result<Vec<Column>> {
+    let files = table_files(dir, table)?;
+    if files.is_empty() {
+        return Err(Error::Parse {
+            name: table.to_string(),
+            text: dir.join(table).display().to_string(),
+            why: "no Parquet files".into(),
+        });
+    }
+    let mut columns: Vec<Column> = Vec::new();
+    for (i, path) in files.iter().enumerate() {
+        let bad = |why: String| Error::Parse {
+            name: table.to_string(),
+            text: path.display().to_string(),
+            why,
+        };
+        let file = File::open(path).map_err(|e| bad(format!("cannot open: {e}")))?;
+        let builder = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
+            .map_err(|e| bad(e.to_string()))?;
+        let names: Vec<String> = builder
+            .schema()
+            .fields()
+            .iter()
+            .map(|f| f.name().clone())
+            .collect();
+        let types = builder
+            .schema()
+            .fields()
+            .iter()
+            .map(|f| empty_values(f.data_type()).map_err(|why| bad(format!("column `{}`: {why}", f.name()))))
+            .collect::<Result<Vec<Values>>>()?;
+        if i == 0 {
+            columns = names
+                .iter()
+                .zip(types)
+                .map(|(n, values)| Column { name: n.clone(), values })
+                .collect();
+        } else if names.iter().ne(columns.iter().map(|c| &c.name))
+            || types.iter().zip(&columns).any(|(t, c)| std::mem::discriminant(t) != std::mem::discriminant(&c.values))
+        {
+            return Err(bad(format!("its columns differ from those of {}", files[0].display())));
+        }
+        let reader = builder.build().map_err(|e| bad(e.to_string()))?;
+        for batch in reader {
+            let batch = batch.map_err(|e| bad(e.to_string()))?;
+            for (c, array) in columns.iter_mut().zip(batch.columns()) {
+                let v = values_of(array.as_ref()).map_err(|why| bad(format!("column `{}`: {why}", c.name)))?;
+                append(&mut c.values, v).map_err(|why| bad(format!("column `{}`: {why}", c.name)))?;
+            }
+        }
+    }
+    Ok(columns)
+}
+
+/// Empty [`Values`] of the variant an arrow column of type `t` reads as.
+fn empty_values(t: &DataType) -> std::result::Result<Values, String> {
+    Ok(match t {
+        DataType::UInt32 => Values::U32(Vec::new()),
+        DataType::UInt64 => Values::U64(Vec::new()),
+        DataType::Utf8 | DataType::LargeUtf8 => Values::Str(Vec::new()),
+        DataType::Float64 | DataType::Float32 | DataType::Int64 | DataType::Int32 => Values::F64(Vec::new()),
+        t => return Err(format!("unsupported type {t}")),
+    })
+}
+
+/// One arrow array as [`Values`] (see [`read_table`] for the types).
+fn values_of(a: &dyn arrow_array::Array) -> std::result::Result<Values, String> {
+    use arrow_array::cast::AsArray;
+    use arrow_array::types::{Float32Type, Int32Type, Int64Type};
+    let n = a.len();
+    let valid = |i: usize| a.is_valid(i);
+    Ok(match a.data_type() {
+        DataType::UInt32 => {
+            let p = a.as_any().downcast_ref::<UInt32Array>().ok_or("not UInt32")?;
+            Values::U32((0..n).map(|i| if valid(i) { p.value(i) } else { 0 }).collect())
+        }
+        DataType::UInt64 => {
+            let p = a.as_any().downcast_ref::<UInt64Array>().ok_or("not UInt64")?;
+            Values::U64((0..n).map(|i| if valid(i) { p.value(i) } else { 0 }).collect())
+        }
+        DataType::Float64 => {
+            let p = a.as_any().downcast_ref::<Float64Array>().ok_or("not Float64")?;
+            Values::F64((0..n).map(|i| if valid(i) { p.value(i) } else { f64::NAN }).collect())
+        }
+        DataType::Float32 => {
+            let p = a.as_primitive::<Float32Type>();
+            Values::F64((0..n).map(|i| if valid(i) { f64::from(p.value(i)) } else { f64::NAN }).collect())
+        }
+        DataType::Int64 => {
+            let p = a.as_primitive::<Int64Type>();
+            Values::F64((0..n).map(|i| if valid(i) { p.value(i) as f64 } else { f64::NAN }).collect())
+        }
+        DataType::Int32 => {
+            let p = a.as_primitive::<Int32Type>();
+            Values::F64((0..n).map(|i| if valid(i) { f64::from(p.value(i)) } else { f64::NAN }).collect())
+        }
+        DataType::Utf8 => {
+            let p = a.as_string::<i32>();
+            Values::Str((0..n).map(|i| if valid(i) { p.value(i).to_string() } else { String::new() }).collect())
+        }
+        DataType::LargeUtf8 => {
+            let p = a.as_string::<i64>();
+            Values::Str((0..n).map(|i| if valid(i) { p.value(i).to_string() } else { String::new() }).collect())
+        }
+        t => return Err(format!("unsupported type {t}")),
+    })
+}
+
+/// Append `more` to `to` (both of one variant).
+fn append(to: &mut Values, more: Values) -> std::result::Result<(), String> {
+    match (to, more) {
+        (Values::U32(a), Values::U32(b)) => a.extend(b),
+        (Values::U64(a), Values::U64(b)) => a.extend(b),
+        (Values::F64(a), Values::F64(b)) => a.extend(b),
+        (Values::Str(a), Values::Str(b)) => a.extend(b),
+        _ => return Err("its type differs between files".into()),
+    }
+    Ok(())
+}
+
+/// The key-value metadata of the first file of table `table` in `dir` (such
+/// as `gearscan.scenario`, see [`Metadata::key_values`]), in file order.
+///
+/// Returns [`Error::Parse`] for a table with no files or a first file that
+/// is not Parquet.
+pub fn read_metadata(dir: &Path, table: &str) -> Result<Vec<(String, String)>> {
+    let files = table_files(dir, table)?;
+    let first = files.first().ok_or_else(|| Error::Parse {
+        name: table.to_string(),
+        text: dir.join(table).display().to_string(),
+        why: "no Parquet files".into(),
+    })?;
+    let bad = |why: String| Error::Parse {
+        name: table.to_string(),
+        text: first.display().to_string(),
+        why,
+    };
+    let file = File::open(first).map_err(|e| bad(format!("cannot open: {e}")))?;
+    let b = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
+        .map_err(|e| bad(e.to_string()))?;
+    let kv = b.metadata().file_metadata().key_value_metadata().cloned().unwrap_or_default();
+    Ok(kv
+        .into_iter()
+        .map(|e| (e.key, e.value.unwrap_or_default()))
+        .collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

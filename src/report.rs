@@ -207,10 +207,7 @@ pub fn resume_command(out: &Path, (i, n): (usize, usize)) -> String {
 }
 
 /// Print what a run into a directory did.
-pub fn outcome(what: &str, s: &Scenario, o: &gearscan::scan::Outcome, out: &Path, shard: (usize, usize), quiet: bool) {
-    if quiet {
-        return;
-    }
+pub fn outcome(what: &str, s: &Scenario, o: &gearscan::scan::Outcome, out: &Path, shard: (usize, usize)) {
     if o.interrupted {
         println!(
             "chunks: {} written now, {} of {} finished",

@@ -19,9 +19,9 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use crate::basin::{gear, metadata};
 use crate::error::{Error, Result};
 use crate::integrator::{dp5_step, error_norm, next_step};
-use crate::basin::{gear, metadata};
 use crate::model::Params;
 use crate::oscillator::Oscillator;
 use crate::output::{self, Column, Values};
@@ -489,7 +489,10 @@ pub fn job(s: &Scenario, window: Window, out: &Path) -> Result<TraceResult> {
         f64s("x", pts.iter().map(|q| q.x).collect()),
         f64s("xd", pts.iter().map(|q| q.xd).collect()),
         f64s("y", pts.iter().zip(&ste).map(|(q, e)| q.x + e.0).collect()),
-        f64s("yd", pts.iter().zip(&ste).map(|(q, e)| q.xd + e.1).collect()),
+        f64s(
+            "yd",
+            pts.iter().zip(&ste).map(|(q, e)| q.xd + e.1).collect(),
+        ),
         f64s("e", ste.iter().map(|e| e.0).collect()),
         Column {
             name: "contact".into(),
@@ -576,7 +579,8 @@ mod tests {
         for q in &tr.points {
             let t = q.t + 2.0 * t_per;
             let decay = (-d / 2.0 * t).exp();
-            let x = a * (w * t).cos() + b * (w * t).sin()
+            let x = a * (w * t).cos()
+                + b * (w * t).sin()
                 + decay * (c1 * (wd * t).cos() + c2 * (wd * t).sin());
             assert!((q.x - x).abs() < 1e-8, "t = {t}: {} vs {x}", q.x);
         }

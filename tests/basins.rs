@@ -72,7 +72,10 @@ fn duffing_window_has_two_attractors_with_stable_fractions() {
     for (c, f) in coarse.iter().zip(fine) {
         assert!((c.0 - f.0).abs() < 1e-6, "same attractor: {c:?} vs {f:?}");
         assert!((c.1 - f.1).abs() < 0.05, "fractions {coarse:?} vs {fine:?}");
-        assert!(c.1 > 0.05 && c.1 < 0.95, "both basins are sizeable: {coarse:?}");
+        assert!(
+            c.1 > 0.05 && c.1 < 0.95,
+            "both basins are sizeable: {coarse:?}"
+        );
     }
 }
 
@@ -139,7 +142,10 @@ fn labels_do_not_depend_on_the_thread_count() {
     assert_eq!(one.attractors.len(), 2, "upper period 1 and lower period 2");
     assert_eq!(one.attractors.len(), two.attractors.len());
     for (a, b) in one.attractors.iter().zip(&two.attractors) {
-        assert_eq!((a.label, a.period, a.count, a.ic), (b.label, b.period, b.count, b.ic));
+        assert_eq!(
+            (a.label, a.period, a.count, a.ic),
+            (b.label, b.period, b.count, b.ic)
+        );
         assert_eq!(a.orbit, b.orbit);
         assert_eq!(a.record.x_rms.to_bits(), b.record.x_rms.to_bits());
     }
@@ -161,7 +167,9 @@ fn continuation_keeps_the_label_of_each_branch() {
     for b in bs.iter_mut().skip(1).step_by(2) {
         let swap = |l: i64| if l > 0 { 3 - l } else { l };
         b.outcomes.iter_mut().for_each(|o| o.label = swap(o.label));
-        b.attractors.iter_mut().for_each(|a| a.label = swap(a.label));
+        b.attractors
+            .iter_mut()
+            .for_each(|a| a.label = swap(a.label));
         b.attractors.sort_by_key(|a| a.label);
     }
     basin::continue_labels(&mut bs, opts.match_tol);
@@ -175,7 +183,12 @@ fn continuation_keeps_the_label_of_each_branch() {
     };
     for b in &bs {
         assert_eq!(b.attractors.len(), 2, "ω = {}", b.params.omega);
-        assert_eq!(big(b), big(&bs[0]), "large branch at ω = {}", b.params.omega);
+        assert_eq!(
+            big(b),
+            big(&bs[0]),
+            "large branch at ω = {}",
+            b.params.omega
+        );
         let labels: Vec<i64> = b.attractors.iter().map(|a| a.label).collect();
         assert_eq!(labels, [1, 2], "ω = {}", b.params.omega);
         // Outcomes follow their attractors.
@@ -195,7 +208,8 @@ fn continuation_keeps_the_label_of_each_branch() {
     }
     let mut seq = vec![bs[0].clone(), far, bs[2].clone()];
     basin::continue_labels(&mut seq, opts.match_tol);
-    let labels = |b: &Basin<DuffingParams>| b.attractors.iter().map(|a| a.label).collect::<Vec<_>>();
+    let labels =
+        |b: &Basin<DuffingParams>| b.attractors.iter().map(|a| a.label).collect::<Vec<_>>();
     assert_eq!(labels(&seq[1]), [3, 4]);
     assert_eq!(labels(&seq[2]), [5, 6]);
 }
@@ -224,7 +238,12 @@ fn assert_trace_hits_strobe(s: &Scenario, window: Window, name: &str) {
     let n = window.periods() as usize * window.per_period as usize + 1;
     assert_eq!(r.trace.points.len(), n);
     let mut hits = 0;
-    for q in r.trace.points.iter().filter(|q| q.phase == 0.0 && q.period > 0) {
+    for q in r
+        .trace
+        .points
+        .iter()
+        .filter(|q| q.phase == 0.0 && q.period > 0)
+    {
         let k = (q.period + window.first) as usize - 1;
         let (x, v) = r.case.strobe[k];
         let tol = 1e-6 * x.abs().max(v.abs()).max(1.0);
@@ -288,7 +307,11 @@ fn trace_columns_are_consistent() {
     for (i, q) in r.trace.points.iter().enumerate() {
         // Eight samples a period at phases j/8, phase ½ after the wrap.
         assert!((q.t - i as f64 * t_per / 8.0).abs() < 1e-9, "row {i}");
-        let want_tau = if q.phase < 0.5 { q.phase * t_per } else { (q.phase - 1.0) * t_per };
+        let want_tau = if q.phase < 0.5 {
+            q.phase * t_per
+        } else {
+            (q.phase - 1.0) * t_per
+        };
         assert!((q.tau - want_tau).abs() < 1e-12, "row {i}");
         let (e, _) = g.ste_value(&s.params, q.tau);
         // e = −a s², s = ωτ/N_p ∈ [−π/N_p, π/N_p).
@@ -315,7 +338,10 @@ fn stdout(args: &[&str]) -> String {
 /// `scripts/check_tables.py` on `tables` of `dir`; returns its stdout.
 fn check_tables(dir: &Path, tables: &[&str]) -> String {
     let out = Command::new("python3")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/check_tables.py"))
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scripts/check_tables.py"
+        ))
         .arg(dir)
         .arg("--tables")
         .args(tables)
@@ -333,10 +359,17 @@ fn check_tables(dir: &Path, tables: &[&str]) -> String {
 /// One DuckDB query's rows, as text.
 fn duckdb(sql: &str) -> String {
     let out = Command::new("python3")
-        .args(["-c", &format!("import duckdb; print(duckdb.sql({sql:?}).fetchall())")])
+        .args([
+            "-c",
+            &format!("import duckdb; print(duckdb.sql({sql:?}).fetchall())"),
+        ])
         .output()
         .expect("python3 runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8_lossy(&out.stdout).trim().to_string()
 }
 
@@ -345,26 +378,43 @@ fn basin_command_writes_basins_and_attractors() {
     let dir = fresh("cli-basin");
     let d = dir.to_str().unwrap();
     let text = stdout(&[
-        "basin", "--preset", "paper-light", "--omega", "0.78", "--x0", "-2:5:9", "--v0", "-3:3:8",
-        "--out", d,
+        "basin",
+        "--preset",
+        "paper-light",
+        "--omega",
+        "0.78",
+        "--x0",
+        "-2:5:9",
+        "--v0",
+        "-3:3:8",
+        "--out",
+        d,
     ]);
     assert!(text.contains("72 initial conditions"), "{text}");
     assert!(text.contains("cases/s"), "{text}");
     check_tables(&dir, &["basins", "attractors"]);
-    let q = format!("select count(*), count(distinct label), min(label) > 0 from '{d}/basins/*.parquet'");
+    let q = format!(
+        "select count(*), count(distinct label), min(label) > 0 from '{d}/basins/*.parquet'"
+    );
     assert_eq!(duckdb(&q), "[(72, 2, True)]");
     let q = format!(
         "select period, round(x_rms, 2), count from '{d}/attractors/*.parquet' order by period"
     );
     let rows = duckdb(&q);
-    assert!(rows.starts_with("[(1, 3.16, ") && rows.contains("(2, 1.08, "), "{rows}");
+    assert!(
+        rows.starts_with("[(1, 3.16, ") && rows.contains("(2, 1.08, "),
+        "{rows}"
+    );
     let q = format!(
         "select round(sum(basin_fraction), 9), sum(count), bool_and(len(orbit_x::JSON::DOUBLE[]) = period) \
          from '{d}/attractors/*.parquet'"
     );
     assert_eq!(duckdb(&q), "[(1.0, 72, True)]");
     // The default grid is sized to the response; the directory must be new.
-    let out = gearscan().args(["basin", "--omega", "0.78", "--out", d]).output().unwrap();
+    let out = gearscan()
+        .args(["basin", "--omega", "0.78", "--out", d])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -374,8 +424,17 @@ fn basin_command_across_omega_continues_labels() {
     let dir = fresh("cli-basin-range");
     let d = dir.to_str().unwrap();
     stdout(&[
-        "basin", "--preset", "paper-light", "--omega", "0.77:0.79:3", "--x0", "-2:5:8", "--v0",
-        "-3:3:6", "--out", d,
+        "basin",
+        "--preset",
+        "paper-light",
+        "--omega",
+        "0.77:0.79:3",
+        "--x0",
+        "-2:5:8",
+        "--v0",
+        "-3:3:6",
+        "--out",
+        d,
     ]);
     check_tables(&dir, &["basins", "attractors"]);
     // The upper period-1 branch keeps one label across ω, as does the lower one.
@@ -394,8 +453,15 @@ fn bifurcation_and_trace_commands_write_their_tables() {
     let dir = fresh("cli-bif");
     let d = dir.to_str().unwrap();
     let text = stdout(&[
-        "bifurcation", "--preset", "paper-light", "--omega", "0.76:0.82:7", "--samples", "24",
-        "--out", d,
+        "bifurcation",
+        "--preset",
+        "paper-light",
+        "--omega",
+        "0.76:0.82:7",
+        "--samples",
+        "24",
+        "--out",
+        d,
     ]);
     assert!(text.contains("period changes"), "{text}");
     // The lower branch doubles on the down-sweep side before chaos.
@@ -408,8 +474,17 @@ fn bifurcation_and_trace_commands_write_their_tables() {
     let dir = fresh("cli-trace");
     let d = dir.to_str().unwrap();
     let text = stdout(&[
-        "trace", "--preset", "paper-light", "--omega", "0.78", "--periods", "2:5", "--per-period",
-        "32", "--out", d,
+        "trace",
+        "--preset",
+        "paper-light",
+        "--omega",
+        "0.78",
+        "--periods",
+        "2:5",
+        "--per-period",
+        "32",
+        "--out",
+        d,
     ]);
     assert!(text.contains("97 rows"), "{text}");
     check_tables(&dir, &["trace", "strobe", "cases"]);
@@ -424,7 +499,11 @@ fn bifurcation_and_trace_commands_write_their_tables() {
     );
     assert_eq!(duckdb(&q), "[(True,)]");
     for bad in [["--periods", "5:2"], ["--per-period", "0"]] {
-        let o = gearscan().args(["trace", "--out", &format!("{d}-bad")]).args(bad).output().unwrap();
+        let o = gearscan()
+            .args(["trace", "--out", &format!("{d}-bad")])
+            .args(bad)
+            .output()
+            .unwrap();
         assert_eq!(o.status.code(), Some(2), "{bad:?}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
