@@ -334,56 +334,18 @@ impl Gear {
                 let s = w_np * tau;
                 (-p.a * s * s, -2.0 * p.a * w_np * s)
             }
-            Ste::Sine => p.e_r.iter().enumerate().fold((p.e_0, 0.0), |(e, ed), (j, h)| {
-                let jw = (j + 1) as f64 * p.omega;
-                let th = jw * tau + h.phase;
-                (e + h.amp * th.cos(), ed - jw * h.amp * th.sin())
-            }),
+            Ste::Sine => p
+                .e_r
+                .iter()
+                .enumerate()
+                .fold((p.e_0, 0.0), |(e, ed), (j, h)| {
+                    let jw = (j + 1) as f64 * p.omega;
+                    let th = jw * tau + h.phase;
+                    (e + h.amp * th.cos(), ed - jw * h.amp * th.sin())
+                }),
         }
     }
 
-    /// STE e, e′, e″ at in-period time τ for a lane set (cos θ, sin θ given).
-    #[inline(always)]
-    fn ste<R: Real>(&self, l: &GearLanes<R>, tau: R, c1: R, s1: R, hs: &[(R, R)]) -> (R, R, R) {
-        match self.ste {
-            Ste::Parabolic => {
-                let s = l.w_np * tau;
-                let e = l.neg_a * s * s;
-                let two_na_w = R::splat(2.0) * l.neg_a * l.w_np;
-                (e, two_na_w * s, two_na_w * l.w_np)
-            }
-            Ste::Sine => {
-                let h1 = &l.h[0];
-                let mut osc = h1.ec * c1 - h1.es * s1;
-                let mut ed = -(h1.ec * s1 + h1.es * c1);
-                let mut edd = -osc;
-                for (j, (h, &(cj, sj))) in l.h.iter().zip(hs).enumerate().skip(1) {
-                    let jj = R::splat((j + 1) as f64);
-                    let o = h.ec * cj - h.es * sj;
-                    osc += o;
-                    ed -= jj * (h.ec * sj + h.es * cj);
-                    edd -= jj * jj * o;
-                }
-                (l.e_0 + osc, l.omega * ed, l.omega * l.omega * edd)
-            }
-        }
-    }
-}
-
-/// cos jθ, sin jθ for j = 1..=n by the Chebyshev recurrence.
-#[inline(always)]
-fn multiples<R: Real>(c1: R, s1: R, n: usize, out: &mut [(R, R); 8]) -> usize {
-    out[0] = (c1, s1);
-    let two_c = R::splat(2.0) * c1;
-    let (mut cp, mut sp) = (R::splat(1.0), R::splat(0.0));
-    let n = n.min(out.len());
-    for j in 1..n {
-        let (c, s) = out[j - 1];
-        out[j] = (two_c * c - cp, two_c * s - sp);
-        cp = c;
-        sp = s;
-    }
-    n
 }
 
 /// Dead zone of half-width 1: f(u) = u − clamp(u, −1, 1), and f′(u).
@@ -468,26 +430,49 @@ impl Oscillator for Gear {
         let one = R::splat(1.0);
         // One sin_cos per evaluation; |ωτ| ≤ π keeps the reduction exact.
         let (s1, c1) = (l.omega * tau).sin_cos();
-        let mut hs = [(c1, s1); 8];
-        let n = if self.harmonics > 1 {
-            multiples(c1, s1, self.harmonics, &mut hs)
-        } else {
-            1
-        };
         let h1 = &l.h[0];
         let mut lp = one + h1.pc * c1 - h1.ps * s1;
         let mut lg = one + h1.gc * c1 - h1.gs * s1;
         let mut k = one + h1.kc * c1 - h1.ks * s1;
-        for (h, &(cj, sj)) in l.h.iter().zip(&hs[..n]).skip(1) {
-            lp += h.pc * cj - h.ps * sj;
-            lg += h.gc * cj - h.gs * sj;
-            k += h.kc * cj - h.ks * sj;
+        // Sine STE sums: Σ A cos(jθ+φ), Σ j A sin(jθ+φ), Σ j² A cos(jθ+φ).
+        let mut osc = h1.ec * c1 - h1.es * s1;
+        let mut sin_sum = h1.ec * s1 + h1.es * c1;
+        let mut cos2_sum = osc;
+        if self.harmonics > 1 {
+            // cos jθ, sin jθ by the Chebyshev recurrence, no trigonometry.
+            let two_c = R::splat(2.0) * c1;
+            let (mut cp, mut sp, mut c, mut s) = (one, R::splat(0.0), c1, s1);
+            for j in 1..self.harmonics {
+                (cp, sp, c, s) = (c, s, two_c * c - cp, two_c * s - sp);
+                let h = &l.h[j];
+                lp += h.pc * c - h.ps * s;
+                lg += h.gc * c - h.gs * s;
+                k += h.kc * c - h.ks * s;
+                if self.ste == Ste::Sine {
+                    let jj = R::splat((j + 1) as f64);
+                    let o = h.ec * c - h.es * s;
+                    osc += o;
+                    sin_sum += jj * (h.ec * s + h.es * c);
+                    cos2_sum += jj * jj * o;
+                }
+            }
         }
+        let (e, ed, edd) = match self.ste {
+            Ste::Parabolic => {
+                let s = l.w_np * tau;
+                let two_na_w = R::splat(2.0) * l.neg_a * l.w_np;
+                (l.neg_a * s * s, two_na_w * s, two_na_w * l.w_np)
+            }
+            Ste::Sine => (
+                l.e_0 + osc,
+                -(l.omega * sin_sum),
+                -(l.omega * l.omega * cos2_sum),
+            ),
+        };
         let lam = lp.mul_add(lp, l.eta * lg * lg);
         let d = l.two_xi * lam;
         let kk = lam * k * l.inv_1p_eta;
         let f = l.f_p * l.eta.mul_add(lg, lp);
-        let (e, ed, edd) = self.ste(l, tau, c1, s1, &hs[..n]);
         match self.form {
             Form::Relative => {
                 let (fx, dfx) = dead_zone(y);
