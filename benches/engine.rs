@@ -3,7 +3,7 @@
 //! threads side by side. Throughput is in cases (×steps for the step bench),
 //! so the reports read cases per second.
 //!
-//! `cargo bench --bench engine` (a few minutes on two cores).
+//! `cargo bench --bench engine` (about two minutes on two cores).
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -11,7 +11,7 @@ use std::time::Duration;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use gearscan::integrator::dp5_step;
 use gearscan::lanes::{Real, Wide, Wide4};
-use gearscan::model::{Form, Gear, Params, Ste};
+use gearscan::model::{Form, Gear, GearLanes, Params, Ste};
 use gearscan::oscillator::Oscillator;
 use gearscan::run::{Chain, Periods, Settings, collect};
 
@@ -21,13 +21,7 @@ const N: usize = 8;
 
 /// The right-hand side of that state, as `run.rs` forms it.
 #[inline(always)]
-fn rhs<R: Real>(
-    g: &Gear,
-    l: &<Gear as Oscillator>::Lanes<R>,
-    shift: R,
-    t: R,
-    s: &[R; N],
-) -> ([R; N], R) {
+fn rhs<R: Real>(g: &Gear, l: &GearLanes<R>, shift: R, t: R, s: &[R; N]) -> ([R; N], R) {
     let e = g.eval(l, t, s[0], s[1]);
     let dx = e.x - shift;
     let d = [
@@ -48,9 +42,9 @@ fn omega(k: usize, n: usize) -> f64 {
     0.3 + 0.6 * k as f64 / (n.max(2) - 1) as f64
 }
 
-/// One DP5 step over `R::LANES` cases (each lane its own ω), state near the
-/// backlash edge so some lanes are in contact and some not.
-fn step<R: Real>(c: &mut Criterion, name: &str) {
+/// The relative-form gear model with lane `i` holding the paper preset at
+/// ω = `omega(i, 8)`.
+fn gear_lanes<R: Real>() -> (Gear, GearLanes<R>) {
     let g = Gear::new(Form::Relative, Ste::Sine, [&Params::paper()]);
     let mut l = g.new_lanes::<R>();
     for i in 0..R::LANES {
@@ -60,6 +54,13 @@ fn step<R: Real>(c: &mut Criterion, name: &str) {
         };
         g.load(&mut l, i, &p);
     }
+    (g, l)
+}
+
+/// One DP5 step over `R::LANES` cases (each lane its own ω), state near the
+/// backlash edge so some lanes are in contact and some not.
+fn step<R: Real>(c: &mut Criterion, name: &str) {
+    let (g, l) = gear_lanes::<R>();
     let z = R::splat(0.0);
     let y: [R; N] = [
         R::from_fn(|i| 0.5 + 0.3 * i as f64),
@@ -92,17 +93,13 @@ fn step<R: Real>(c: &mut Criterion, name: &str) {
     grp.finish();
 }
 
-/// One right-hand-side evaluation of the gear model, and its `sin_cos` alone.
+/// One right-hand-side evaluation of the gear model, and its `sin_cos` alone
+/// (what the step bench is made of). With AVX-512, LLVM's default
+/// `prefer-256-bit` tuning copies an `f64x8` through `black_box` as two ymm
+/// halves, and the zmm reload then misses store forwarding: these two
+/// figures for `f64x8` halve with `-C target-feature=-prefer-256-bit`.
 fn eval<R: Real>(c: &mut Criterion, name: &str) {
-    let g = Gear::new(Form::Relative, Ste::Sine, [&Params::paper()]);
-    let mut l = g.new_lanes::<R>();
-    for i in 0..R::LANES {
-        let p = Params {
-            omega: omega(i, 8),
-            ..Params::paper()
-        };
-        g.load(&mut l, i, &p);
-    }
+    let (g, l) = gear_lanes::<R>();
     let y = R::from_fn(|i| 0.5 + 0.3 * i as f64);
     let v = R::splat(0.2);
     let t = R::from_fn(|i| -2.0 + 0.5 * i as f64);

@@ -97,8 +97,11 @@ impl IcGrid {
 /// How the initial conditions of a basin are integrated and judged.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Options {
-    /// One settling round (its transient and record). Lyapunov exponents, if
-    /// on, are computed only in the last round and for the representatives.
+    /// One settling round: its transient and record, tolerances and the
+    /// Lyapunov switch. (Keep the exponents on: their error control refines
+    /// the steps where x crosses the backlash edge, which makes the strobe
+    /// samples ~1e-9 instead of ~1e-5 accurate, and so periodic orbits
+    /// detectable at the period tolerance.)
     pub settings: Settings,
     /// Settling rounds in all (at least 1).
     pub rounds: u32,
@@ -157,7 +160,8 @@ pub struct Attractor<P> {
     pub ic: usize,
     /// The representative observed once more from its settled state: one
     /// round's transient, then max([`Options::observe_record`], the round's
-    /// record) periods, with Lyapunov exponents if the settings have them on.
+    /// record) periods (its first start's last round instead, should that
+    /// observation of a periodic attractor not settle).
     pub record: CaseRecord<P>,
     /// The strobe orbit ([`attractor_orbit`]): one period's samples for a
     /// periodic attractor, every recorded sample otherwise.
@@ -261,9 +265,11 @@ pub fn settled<P>(r: &CaseRecord<P>) -> bool {
 /// by point up to a cyclic shift within `tol · scale` ([`orbit_distance`]),
 /// so the n phases of a period-n orbit are one attractor. Non-periodic
 /// records match as in [`same_attractor`]: the boxes their strobe samples
-/// fill overlap (IoU ≥ 0.5) and their x_rms agree within 5 %. A periodic
-/// and a non-periodic record never match. It takes the first label that matches, or
-/// opens a new one. Labels are thus numbered by first appearance, which
+/// fill overlap (IoU ≥ [`BOX_IOU`](crate::detect::attractors::BOX_IOU))
+/// and their x_rms agree within
+/// [`RMS_REL`](crate::detect::attractors::RMS_REL). A periodic and a
+/// non-periodic record never match. It takes the first label that matches,
+/// or opens a new one. Labels are thus numbered by first appearance, which
 /// makes them a function of the records alone: the same for any thread
 /// count or lane width.
 pub fn label<P>(records: &[CaseRecord<P>], tol: f64) -> (Vec<i64>, Vec<usize>) {
@@ -310,9 +316,10 @@ pub fn label<P>(records: &[CaseRecord<P>], tol: f64) -> (Vec<i64>, Vec<usize>) {
 ///    ones are matched by the region their strobe samples fill).
 /// 3. Observation. Each label's first start is run once more from its
 ///    settled state: one round's transient, then
-///    max([`Options::observe_record`], the round's record) periods. The observation is
-///    what the label is known by (its `record` and `orbit`), so that a
-///    chaotic attractor is judged on hundreds of samples, not one round's.
+///    max([`Options::observe_record`], the round's record) periods. The
+///    observation is what the label is known by (its `record` and `orbit`),
+///    so that a chaotic attractor is judged on hundreds of samples, not one
+///    round's.
 /// 4. Merging. Labels whose observations are one attractor (by the rule of
 ///    [`label`]) are merged into the earliest: this joins the pieces a
 ///    chaotic attractor's noisy short records fall into, and a slow
@@ -334,37 +341,76 @@ pub fn basin<M: Oscillator>(
     starts: &[(f64, f64)],
     threads: usize,
 ) -> Basin<M::Params> {
+    block(model, opts, std::slice::from_ref(p), starts, threads)
+        .pop()
+        .expect("one basin per point")
+}
+
+/// The basins of one grid of starts at each parameter point of `points` (in
+/// order, e.g. ascending ω), each as [`basin`] computes it, with labels
+/// continued from each point to the next by [`continue_labels`].
+///
+/// The points are run in blocks of about [`BLOCK_STARTS`] starts, all of a
+/// block's rounds (and observations) together in lanes, which keeps the
+/// lanes full where one point alone would leave a tail.
+pub fn basins<M: Oscillator>(
+    model: &M,
+    opts: &Options,
+    points: &[M::Params],
+    starts: &[(f64, f64)],
+    threads: usize,
+) -> Vec<Basin<M::Params>> {
+    let per = (BLOCK_STARTS / starts.len().max(1)).max(1);
+    let mut out: Vec<_> = points
+        .chunks(per)
+        .flat_map(|ps| block(model, opts, ps, starts, threads))
+        .collect();
+    continue_labels(&mut out, opts.match_tol);
+    out
+}
+
+/// Starts per block of [`basins`]: bounds the records held at once.
+pub const BLOCK_STARTS: usize = 50_000;
+
+/// [`basin`] at every point of `points`, all in lanes together.
+fn block<M: Oscillator>(
+    model: &M,
+    opts: &Options,
+    points: &[M::Params],
+    starts: &[(f64, f64)],
+    threads: usize,
+) -> Vec<Basin<M::Params>> {
+    let n = starts.len();
+    let total = n * points.len();
     let rounds = opts.rounds.max(1);
-    let mut from = starts.to_vec();
-    let mut spent = vec![(0u32, 0u32); starts.len()];
-    let mut last: Vec<Option<CaseRecord<M::Params>>> = vec![None; starts.len()];
-    let mut pending: Vec<usize> = (0..starts.len()).collect();
-    let mut cases = 0;
+    // Case g is start g % n at point g / n.
+    let mut from: Vec<(f64, f64)> = (0..total).map(|g| starts[g % n]).collect();
+    let mut spent = vec![(0u32, 0u32); total];
+    let mut last: Vec<Option<CaseRecord<M::Params>>> = vec![None; total];
+    let mut pending: Vec<usize> = (0..total).collect();
     for round in 0..rounds {
         if pending.is_empty() {
             break;
         }
         let final_round = round + 1 == rounds;
-        let settings = &opts.settings;
         let chains: Vec<Chain<M::Params>> = pending
             .iter()
-            .map(|&i| Chain {
-                id: i as u64,
-                points: vec![p.clone()],
-                start: Some(from[i]),
+            .map(|&g| Chain {
+                id: g as u64,
+                points: vec![points[g / n].clone()],
+                start: Some(from[g]),
             })
             .collect();
-        cases += chains.len();
         let mut next = Vec::new();
-        for r in collect::<Wide, M>(model, settings, &chains, threads) {
-            let i = r.chain as usize;
-            spent[i].0 += r.transient + r.record;
-            spent[i].1 += 1;
+        for r in collect::<Wide, M>(model, &opts.settings, &chains, threads) {
+            let g = r.chain as usize;
+            spent[g].0 += r.transient + r.record;
+            spent[g].1 += 1;
             if !final_round && r.status == Status::Ok && r.period == 0 {
-                from[i] = (r.x_end, r.v_end);
-                next.push(i);
+                from[g] = (r.x_end, r.v_end);
+                next.push(g);
             }
-            last[i] = Some(r);
+            last[g] = Some(r);
         }
         pending = next;
     }
@@ -372,16 +418,62 @@ pub fn basin<M: Oscillator>(
         .into_iter()
         .map(|r| r.expect("every start ran at least one round"))
         .collect();
-    let (labels, first) = label(&records, opts.tol);
-    let observed = observe(model, opts, p, &records, &first, threads);
-    cases += observed.len();
+    let labelled: Vec<(Vec<i64>, Vec<usize>)> = records
+        .chunks(n.max(1))
+        .map(|rs| label(rs, opts.tol))
+        .collect();
+    let reps: Vec<(usize, usize)> = labelled
+        .iter()
+        .enumerate()
+        .flat_map(|(k, (_, first))| first.iter().map(move |&i| (k, i)))
+        .collect();
+    let mut observed = observe(model, opts, points, &records, n, &reps, threads).into_iter();
+    points
+        .iter()
+        .zip(labelled)
+        .enumerate()
+        .map(|(k, (p, (labels, first)))| {
+            let obs: Vec<_> = observed.by_ref().take(first.len()).collect();
+            let at = k * n..(k + 1) * n;
+            let cases = spent[at.clone()]
+                .iter()
+                .map(|s| s.1 as usize)
+                .sum::<usize>()
+                + obs.len();
+            assemble(
+                opts,
+                p,
+                &records[at.clone()],
+                &spent[at],
+                labels,
+                &first,
+                &obs,
+                cases,
+            )
+        })
+        .collect()
+}
+
+/// One point's basin from its last rounds, labels and observations (steps
+/// 3 and 4 of [`basin`]).
+#[allow(clippy::too_many_arguments)]
+fn assemble<P: Clone>(
+    opts: &Options,
+    p: &P,
+    records: &[CaseRecord<P>],
+    spent: &[(u32, u32)],
+    labels: Vec<i64>,
+    first: &[usize],
+    observed: &[CaseRecord<P>],
+    cases: usize,
+) -> Basin<P> {
     // What each label is known by: its observation when that settled (it
     // should: it starts on the attractor); else a periodic label its first
     // record, while a non-periodic one whose observation turned out
     // unconverged (a slow transient, not an attractor) is dropped.
-    let known: Vec<Option<(&CaseRecord<M::Params>, Vec<(f64, f64)>)>> = first
+    let known: Vec<Known<P>> = first
         .iter()
-        .zip(&observed)
+        .zip(observed)
         .map(|(&ic, obs)| {
             let r = if settled(obs) {
                 obs
@@ -417,7 +509,7 @@ pub fn basin<M: Oscillator>(
     let outcomes: Vec<Outcome> = records
         .iter()
         .zip(&labels)
-        .zip(&spent)
+        .zip(spent)
         .map(|((r, &label), &(periods, rounds))| Outcome {
             label,
             period: period_of(r, opts.tol),
@@ -439,7 +531,7 @@ pub fn basin<M: Oscillator>(
                 period: period_of(r, opts.tol),
                 count: labels.iter().filter(|&&l| l == label).count(),
                 ic: first[i],
-                record: observed[i].clone(),
+                record: (*r).clone(),
                 orbit: orbit.clone(),
             }
         })
@@ -452,48 +544,48 @@ pub fn basin<M: Oscillator>(
     }
 }
 
-/// Run each representative once more from its settled state.
+/// What a label is known by after its observation ([`basin`]): a record
+/// and its orbit, or nothing when the label is dropped.
+type Known<'a, P> = Option<(&'a CaseRecord<P>, Vec<(f64, f64)>)>;
+
+/// Run each representative `(point k, start i)` once more from its settled
+/// state (`records[k · n + i]`); returns the observations in `reps` order.
 fn observe<M: Oscillator>(
     model: &M,
     opts: &Options,
-    p: &M::Params,
+    points: &[M::Params],
     records: &[CaseRecord<M::Params>],
-    first: &[usize],
+    n: usize,
+    reps: &[(usize, usize)],
     threads: usize,
 ) -> Vec<CaseRecord<M::Params>> {
-    let (_, n_s) = opts.settings.periods(model.omega(p));
+    let record = |p: &M::Params| {
+        let (_, n_s) = opts.settings.periods(model.omega(p));
+        n_s.max(opts.observe_record)
+    };
+    // Points of one block can differ in ω and so in the round's record.
+    let longest = points
+        .iter()
+        .map(record)
+        .max()
+        .unwrap_or(opts.observe_record);
     let settings = Settings {
-        record: Periods::Fixed(n_s.max(opts.observe_record)),
+        record: Periods::Fixed(longest),
         ..opts.settings.clone()
     };
-    let chains: Vec<Chain<M::Params>> = first
+    let chains: Vec<Chain<M::Params>> = reps
         .iter()
         .enumerate()
-        .map(|(k, &i)| Chain {
-            id: k as u64,
-            points: vec![p.clone()],
-            start: Some((records[i].x_end, records[i].v_end)),
+        .map(|(id, &(k, i))| {
+            let r = &records[k * n + i];
+            Chain {
+                id: id as u64,
+                points: vec![points[k].clone()],
+                start: Some((r.x_end, r.v_end)),
+            }
         })
         .collect();
     collect::<Wide, M>(model, &settings, &chains, threads)
-}
-
-/// The basins of one grid of starts at each parameter point of `points` (in
-/// order, e.g. ascending ω), with labels continued from each point to the
-/// next by [`continue_labels`].
-pub fn basins<M: Oscillator>(
-    model: &M,
-    opts: &Options,
-    points: &[M::Params],
-    starts: &[(f64, f64)],
-    threads: usize,
-) -> Vec<Basin<M::Params>> {
-    let mut out: Vec<_> = points
-        .iter()
-        .map(|p| basin(model, opts, p, starts, threads))
-        .collect();
-    continue_labels(&mut out, opts.match_tol);
-    out
 }
 
 /// The matching distance of [`continue_labels`]: the relative
@@ -510,8 +602,9 @@ pub fn continuation_distance<P>(a: &Attractor<P>, b: &Attractor<P>) -> (u8, f64)
 /// labels, never used before. The first basin keeps its labels.
 ///
 /// # Method
-/// As Attractors.jl's `AttractorSeedContinueMatch` with
-/// `MatchBySSSetDistance(Centroid())` and a threshold: between values k and
+/// The matching step of Attractors.jl's global continuation
+/// (`MatchBySSSetDistance` with the `Centroid` distance and a threshold),
+/// on basins computed afresh at every value: between values k and
 /// k + 1, every pair (attractor at k + 1, attractor at k) whose strobe
 /// orbits have a relative centroid distance ([`centroid_distance`]) of at
 /// most `match_tol` is a candidate. Candidates are taken greedily, pairs of
@@ -519,9 +612,8 @@ pub fn continuation_distance<P>(a: &Attractor<P>, b: &Attractor<P>) -> (u8, f64)
 /// branch through a period doubling or into chaos), the nearest first
 /// within each tier ([`continuation_distance`]), each attractor used at
 /// most once on either side (ties broken by label order). Unmatched
-/// attractors at k + 1 get fresh labels in their
-/// label order. Outcomes are relabelled to match and the attractors sorted
-/// by label.
+/// attractors at k + 1 get fresh labels in their label order. Outcomes are
+/// relabelled to match and the attractors sorted by label.
 ///
 /// # References
 /// G. Datseris, K. L. Rossi, A. Wagemakers, *Framework for global stability
@@ -649,8 +741,8 @@ pub fn response_grid<M: Oscillator>(
     } else {
         let xr = points.first().map_or(0.0, |p| model.rest(p).0);
         IcGrid {
-            x0: axis(xr - 3.0, xr + 3.0, counts.0),
-            v0: axis(-3.0, 3.0, counts.1),
+            x0: axis(xr - 2.0, xr + 2.0, counts.0),
+            v0: axis(-2.0, 2.0, counts.1),
         }
     }
 }
@@ -939,4 +1031,74 @@ pub fn attractors_columns(grid: &IcGrid, basins: &[Basin<Params>]) -> Vec<Column
         strs("orbit_x", json(|p| p.0)),
         strs("orbit_v", json(|p| p.1)),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::detect::attractors::tests::case;
+
+    #[test]
+    fn labels_by_orbit_up_to_shifts_and_reduction() {
+        let p2 = [(1.0, 0.5), (-1.0, 0.2)];
+        let reps = |o: &[(f64, f64)], n: usize, shift: usize| -> Vec<(f64, f64)> {
+            (0..n).map(|k| o[(k + shift) % o.len()]).collect()
+        };
+        let mut slow = reps(&p2, 32, 1);
+        // Converging along a multiplier near −1: passes as period 4.
+        for (k, q) in slow.iter_mut().enumerate() {
+            q.0 += if k % 4 < 2 { 1e-5 } else { -1e-5 };
+        }
+        let mut unconverged = case(0.8, 0, reps(&p2, 32, 0));
+        unconverged.class = Class::Unconverged;
+        let mut diverged = case(0.8, 1, reps(&p2, 32, 0));
+        diverged.status = Status::Diverged;
+        let cloud: Vec<(f64, f64)> = (0..32)
+            .map(|k| (3.0 + (k as f64 * 0.37).sin(), (k as f64 * 0.91).cos()))
+            .collect();
+        let records = [
+            case(0.8, 2, reps(&p2, 32, 0)),
+            case(0.8, 2, reps(&p2, 32, 1)),
+            case(0.8, 4, slow),
+            unconverged,
+            case(0.8, 1, vec![(4.0, 1.0); 32]),
+            diverged,
+            case(0.8, 0, cloud.clone()),
+            case(0.8, 0, cloud.iter().rev().copied().collect()),
+        ];
+        let (labels, first) = label(&records, TOL);
+        assert_eq!(labels, [1, 1, 1, -1, 2, -1, 3, 3]);
+        assert_eq!(first, [0, 4, 6]);
+        assert_eq!(period_of(&records[2], TOL), 2);
+        assert_eq!(attractor_orbit(&records[4], TOL), [(4.0, 1.0)]);
+        assert_eq!(attractor_orbit(&records[6], TOL).len(), 32);
+    }
+
+    #[test]
+    fn grids_are_row_major_and_counts_default_sensibly() {
+        let g = IcGrid {
+            x0: Range::parse("x0", "0:1:3").unwrap(),
+            v0: Range::parse("v0", "-1:1:2").unwrap(),
+        };
+        assert_eq!(g.len(), 6);
+        assert_eq!(g.points()[..3], [(0.0, -1.0), (0.0, 1.0), (0.5, -1.0)]);
+        assert_eq!(g.cell(3), (1, 1));
+        let mut spec = Spec::new(Range::single(0.78));
+        assert_eq!(spec.counts(), (GRID_POINTS, GRID_POINTS));
+        spec.omega = Range::parse("omega", "0.7:0.9:41").unwrap();
+        assert_eq!(spec.counts(), (RANGE_GRID_POINTS, RANGE_GRID_POINTS));
+        spec.v0 = Some(Range::parse("v0", "-1:1:7").unwrap());
+        assert_eq!(spec.counts(), (7, 7));
+        let s = Scenario::from_preset("paper-light").unwrap();
+        assert!(spec.validate(&s, false).is_ok());
+        spec.rounds = 0;
+        assert!(spec.validate(&s, false).is_err());
+        spec.rounds = 1;
+        spec.omega = Range::parse("omega", "0.7:0.9:200000").unwrap();
+        assert!(matches!(
+            spec.validate(&s, false),
+            Err(Error::TooLarge { .. })
+        ));
+        assert!(spec.validate(&s, true).is_ok());
+    }
 }

@@ -37,6 +37,8 @@ pub enum Command {
     Bifurcation(BifurcationArgs),
     /// One case's dense time series over chosen periods, with its strobe samples.
     Trace(TraceArgs),
+    /// PNG figures of a result directory: response curves, maps, bifurcation diagrams, basins, traces.
+    Plot(PlotArgs),
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -443,6 +445,14 @@ impl ScanArgs {
 #[derive(Args, Debug)]
 #[command(mut_arg("x0", |a| a.long("start-x0").hide(true)))]
 #[command(mut_arg("v0", |a| a.long("start-v0").hide(true)))]
+#[command(mut_arg("transient", |a| {
+    let h = "Transient periods of one settling round, or `auto` (clip(3000/T, 20, 300)) [default: 50]";
+    a.help(h).long_help(h)
+}))]
+#[command(mut_arg("record", |a| {
+    let h = "Recorded periods of one settling round, or `auto` (clip(2000/T, 64, 100)) [default: 32]";
+    a.help(h).long_help(h)
+}))]
 pub struct BasinArgs {
     #[command(flatten)]
     pub case: CaseArgs,
@@ -452,10 +462,20 @@ pub struct BasinArgs {
     pub omega: Option<String>,
     /// Initial x grid, lo:hi:n [default: the response from rest, x_min..x_max, widened by
     /// half its span on each side; n = 100, or 40 with an ω range].
-    #[arg(id = "x0_grid", long = "x0", value_name = "LO:HI:N", allow_hyphen_values = true)]
+    #[arg(
+        id = "x0_grid",
+        long = "x0",
+        value_name = "LO:HI:N",
+        allow_hyphen_values = true
+    )]
     pub x0: Option<String>,
     /// Initial x′ grid, lo:hi:n [default: as --x0, from the extremes of x′].
-    #[arg(id = "v0_grid", long = "v0", value_name = "LO:HI:N", allow_hyphen_values = true)]
+    #[arg(
+        id = "v0_grid",
+        long = "v0",
+        value_name = "LO:HI:N",
+        allow_hyphen_values = true
+    )]
     pub v0: Option<String>,
     /// Settling rounds: a case not yet periodic continues for another
     /// --transient + --record periods, up to this many rounds [default: 4].
@@ -495,7 +515,9 @@ impl BasinArgs {
         };
         s.params.set("omega", omega.start)?;
         s.validate(false)?;
-        let grid = |name: &str, text: &Option<String>| text.as_deref().map(|t| Range::parse(name, t)).transpose();
+        let grid = |name: &str, text: &Option<String>| {
+            text.as_deref().map(|t| Range::parse(name, t)).transpose()
+        };
         let spec = basin::Spec {
             omega,
             x0: grid("x0", &self.x0)?,
@@ -588,5 +610,32 @@ impl TraceArgs {
         s.validate(false)?;
         let w = gearscan::trace::Window::parse(&self.periods, self.per_period)?;
         Ok((s, w))
+    }
+}
+
+/// Flags of `gearscan plot`.
+#[derive(Args, Debug)]
+pub struct PlotArgs {
+    /// A result directory of gearscan (sweep, scan, grid, bifurcation, basin or trace).
+    pub dir: PathBuf,
+    /// Folder for the PNG files [default: DIR/plots].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Figure width in pixels.
+    #[arg(long, default_value_t = gearscan::plot::WIDTH)]
+    pub width: u32,
+    /// Figure height in pixels.
+    #[arg(long, default_value_t = gearscan::plot::HEIGHT)]
+    pub height: u32,
+}
+
+impl PlotArgs {
+    /// The plot options.
+    pub fn options(&self) -> gearscan::plot::Options {
+        gearscan::plot::Options {
+            out: self.out.clone(),
+            width: self.width,
+            height: self.height,
+        }
     }
 }

@@ -36,6 +36,7 @@ pub mod model;
 pub mod observe;
 pub mod oscillator;
 pub mod output;
+pub mod plot;
 pub mod plan;
 pub mod record;
 pub mod run;

@@ -56,7 +56,10 @@ fn run() -> anyhow::Result<()> {
         Command::Presets(a) => report::presets(a.name.as_deref()),
         Command::Basin(a) => {
             let (s, spec) = a.scenario()?;
-            let out = a.out.clone().unwrap_or_else(|| report::default_out("basin"));
+            let out = a
+                .out
+                .clone()
+                .unwrap_or_else(|| report::default_out("basin"));
             report::basin_start(&spec, &out);
             let result = gearscan::basin::job(&s, &spec, &out, a.case.threads)?;
             report::basin(&result, &out);
@@ -64,18 +67,36 @@ fn run() -> anyhow::Result<()> {
         }
         Command::Bifurcation(a) => {
             let s = a.scenario()?;
-            let out = a.out.clone().unwrap_or_else(|| report::default_out("bifurcation"));
+            let out = a
+                .out
+                .clone()
+                .unwrap_or_else(|| report::default_out("bifurcation"));
             gearscan::output::prepare_output_dir(&out)?;
             let (r, summary) = gearscan::job::sweep(&s, a.case.threads);
-            let files = gearscan::job::write_sweep_part(&out, "part-00000", &s, &r.records, &r.jumps, &r.windows)?;
+            let files = gearscan::job::write_sweep_part(
+                &out,
+                "part-00000",
+                &s,
+                &r.records,
+                &r.jumps,
+                &r.windows,
+            )?;
             report::bifurcation(&r, &summary, &files);
             Ok(())
         }
         Command::Trace(a) => {
             let (s, window) = a.scenario()?;
-            let out = a.out.clone().unwrap_or_else(|| report::default_out("trace"));
+            let out = a
+                .out
+                .clone()
+                .unwrap_or_else(|| report::default_out("trace"));
             let result = gearscan::trace::job(&s, window, &out)?;
             report::trace(&result, &out);
+            Ok(())
+        }
+        Command::Plot(a) => {
+            let plotted = gearscan::plot::plot(&a.dir, &a.options())?;
+            report::plot(&plotted);
             Ok(())
         }
     }

@@ -20,6 +20,10 @@
 //! x_end, v_end`. Columns that only some runs have (a sweep's `line` and
 //! `direction`) are prepended with [`write_cases_with`]. The `strobe` table
 //! ([`strobe_columns`]): `chain, index, omega, k, x, v`, one row per sample.
+//!
+//! [`read_table`] reads a table back (all its files, in name order) into the
+//! same [`Column`]s, and [`read_metadata`] a file's key-value metadata, so
+//! that readers (the plots) never name arrow either.
 
 use std::fs::{self, File, OpenOptions};
 use std::io::Write;
@@ -409,7 +413,9 @@ pub fn table_files(dir: &Path, table: &str) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for entry in fs::read_dir(&folder).map_err(|e| bad(format!("cannot list: {e}")))? {
         let path = entry.map_err(|e| bad(format!("cannot list: {e}")))?.path();
-        let name = path.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
+        let name = path
+            .file_name()
+            .map_or(String::new(), |n| n.to_string_lossy().into_owned());
         if name.ends_with(".parquet") && !name.starts_with('.') && path.is_file() {
             files.push(path);
         }
@@ -457,25 +463,39 @@ pub fn read_table(dir: &Path, table: &str) -> Result<Vec<Column>> {
             .schema()
             .fields()
             .iter()
-            .map(|f| empty_values(f.data_type()).map_err(|why| bad(format!("column `{}`: {why}", f.name()))))
+            .map(|f| {
+                empty_values(f.data_type())
+                    .map_err(|why| bad(format!("column `{}`: {why}", f.name())))
+            })
             .collect::<Result<Vec<Values>>>()?;
         if i == 0 {
             columns = names
                 .iter()
                 .zip(types)
-                .map(|(n, values)| Column { name: n.clone(), values })
+                .map(|(n, values)| Column {
+                    name: n.clone(),
+                    values,
+                })
                 .collect();
         } else if names.iter().ne(columns.iter().map(|c| &c.name))
-            || types.iter().zip(&columns).any(|(t, c)| std::mem::discriminant(t) != std::mem::discriminant(&c.values))
+            || types
+                .iter()
+                .zip(&columns)
+                .any(|(t, c)| std::mem::discriminant(t) != std::mem::discriminant(&c.values))
         {
-            return Err(bad(format!("its columns differ from those of {}", files[0].display())));
+            return Err(bad(format!(
+                "its columns differ from those of {}",
+                files[0].display()
+            )));
         }
         let reader = builder.build().map_err(|e| bad(e.to_string()))?;
         for batch in reader {
             let batch = batch.map_err(|e| bad(e.to_string()))?;
             for (c, array) in columns.iter_mut().zip(batch.columns()) {
-                let v = values_of(array.as_ref()).map_err(|why| bad(format!("column `{}`: {why}", c.name)))?;
-                append(&mut c.values, v).map_err(|why| bad(format!("column `{}`: {why}", c.name)))?;
+                let v = values_of(array.as_ref())
+                    .map_err(|why| bad(format!("column `{}`: {why}", c.name)))?;
+                append(&mut c.values, v)
+                    .map_err(|why| bad(format!("column `{}`: {why}", c.name)))?;
             }
         }
     }
@@ -488,7 +508,9 @@ fn empty_values(t: &DataType) -> std::result::Result<Values, String> {
         DataType::UInt32 => Values::U32(Vec::new()),
         DataType::UInt64 => Values::U64(Vec::new()),
         DataType::Utf8 | DataType::LargeUtf8 => Values::Str(Vec::new()),
-        DataType::Float64 | DataType::Float32 | DataType::Int64 | DataType::Int32 => Values::F64(Vec::new()),
+        DataType::Float64 | DataType::Float32 | DataType::Int64 | DataType::Int32 => {
+            Values::F64(Vec::new())
+        }
         t => return Err(format!("unsupported type {t}")),
     })
 }
@@ -501,36 +523,107 @@ fn values_of(a: &dyn arrow_array::Array) -> std::result::Result<Values, String> 
     let valid = |i: usize| a.is_valid(i);
     Ok(match a.data_type() {
         DataType::UInt32 => {
-            let p = a.as_any().downcast_ref::<UInt32Array>().ok_or("not UInt32")?;
-            Values::U32((0..n).map(|i| if valid(i) { p.value(i) } else { 0 }).collect())
+            let p = a
+                .as_any()
+                .downcast_ref::<UInt32Array>()
+                .ok_or("not UInt32")?;
+            Values::U32(
+                (0..n)
+                    .map(|i| if valid(i) { p.value(i) } else { 0 })
+                    .collect(),
+            )
         }
         DataType::UInt64 => {
-            let p = a.as_any().downcast_ref::<UInt64Array>().ok_or("not UInt64")?;
-            Values::U64((0..n).map(|i| if valid(i) { p.value(i) } else { 0 }).collect())
+            let p = a
+                .as_any()
+                .downcast_ref::<UInt64Array>()
+                .ok_or("not UInt64")?;
+            Values::U64(
+                (0..n)
+                    .map(|i| if valid(i) { p.value(i) } else { 0 })
+                    .collect(),
+            )
         }
         DataType::Float64 => {
-            let p = a.as_any().downcast_ref::<Float64Array>().ok_or("not Float64")?;
-            Values::F64((0..n).map(|i| if valid(i) { p.value(i) } else { f64::NAN }).collect())
+            let p = a
+                .as_any()
+                .downcast_ref::<Float64Array>()
+                .ok_or("not Float64")?;
+            Values::F64(
+                (0..n)
+                    .map(|i| if valid(i) { p.value(i) } else { f64::NAN })
+                    .collect(),
+            )
         }
         DataType::Float32 => {
             let p = a.as_primitive::<Float32Type>();
-            Values::F64((0..n).map(|i| if valid(i) { f64::from(p.value(i)) } else { f64::NAN }).collect())
+            Values::F64(
+                (0..n)
+                    .map(|i| {
+                        if valid(i) {
+                            f64::from(p.value(i))
+                        } else {
+                            f64::NAN
+                        }
+                    })
+                    .collect(),
+            )
         }
         DataType::Int64 => {
             let p = a.as_primitive::<Int64Type>();
-            Values::F64((0..n).map(|i| if valid(i) { p.value(i) as f64 } else { f64::NAN }).collect())
+            Values::F64(
+                (0..n)
+                    .map(|i| {
+                        if valid(i) {
+                            p.value(i) as f64
+                        } else {
+                            f64::NAN
+                        }
+                    })
+                    .collect(),
+            )
         }
         DataType::Int32 => {
             let p = a.as_primitive::<Int32Type>();
-            Values::F64((0..n).map(|i| if valid(i) { f64::from(p.value(i)) } else { f64::NAN }).collect())
+            Values::F64(
+                (0..n)
+                    .map(|i| {
+                        if valid(i) {
+                            f64::from(p.value(i))
+                        } else {
+                            f64::NAN
+                        }
+                    })
+                    .collect(),
+            )
         }
         DataType::Utf8 => {
             let p = a.as_string::<i32>();
-            Values::Str((0..n).map(|i| if valid(i) { p.value(i).to_string() } else { String::new() }).collect())
+            Values::Str(
+                (0..n)
+                    .map(|i| {
+                        if valid(i) {
+                            p.value(i).to_string()
+                        } else {
+                            String::new()
+                        }
+                    })
+                    .collect(),
+            )
         }
         DataType::LargeUtf8 => {
             let p = a.as_string::<i64>();
-            Values::Str((0..n).map(|i| if valid(i) { p.value(i).to_string() } else { String::new() }).collect())
+            Values::Str(
+                (0..n)
+                    .map(|i| {
+                        if valid(i) {
+                            p.value(i).to_string()
+                        } else {
+                            String::new()
+                        }
+                    })
+                    .collect(),
+            )
         }
         t => return Err(format!("unsupported type {t}")),
     })
@@ -568,7 +661,12 @@ pub fn read_metadata(dir: &Path, table: &str) -> Result<Vec<(String, String)>> {
     let file = File::open(first).map_err(|e| bad(format!("cannot open: {e}")))?;
     let b = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
         .map_err(|e| bad(e.to_string()))?;
-    let kv = b.metadata().file_metadata().key_value_metadata().cloned().unwrap_or_default();
+    let kv = b
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .cloned()
+        .unwrap_or_default();
     Ok(kv
         .into_iter()
         .map(|e| (e.key, e.value.unwrap_or_default()))

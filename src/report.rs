@@ -317,9 +317,16 @@ pub fn basin_start(spec: &gearscan::basin::Spec, out: &Path) {
     let omega = if spec.omega.count == 1 {
         format!("ω = {}", spec.omega.start)
     } else {
-        format!("ω = {}:{}:{}", spec.omega.start, spec.omega.stop, spec.omega.count)
+        format!(
+            "ω = {}:{}:{}",
+            spec.omega.start, spec.omega.stop, spec.omega.count
+        )
     };
-    let sized = if spec.x0.is_some() && spec.v0.is_some() { "" } else { " (sized to the response)" };
+    let sized = if spec.x0.is_some() && spec.v0.is_some() {
+        ""
+    } else {
+        " (sized to the response)"
+    };
     eprintln!(
         "gearscan basin: {omega}, {nx} × {nv} initial conditions{sized} → {}",
         out.display()
@@ -389,7 +396,10 @@ pub fn basin(r: &gearscan::basin::BasinResult, out: &Path) {
 pub fn bifurcation(r: &gearscan::sweep::SweepResult<Params>, summary: &Summary, files: &[PathBuf]) {
     use gearscan::basin::{TOL, period_of};
     println!("period changes along the sweeps:");
-    println!("{:<5} {:>9}   {:>9}  {:>8}  class", "dir", "ω before", "ω after", "period");
+    println!(
+        "{:<5} {:>9}   {:>9}  {:>8}  class",
+        "dir", "ω before", "ω after", "period"
+    );
     let mut changes = 0;
     for chain in r.records.chunk_by(|a, b| a.chain == b.chain) {
         for w in chain.windows(2) {
@@ -450,5 +460,19 @@ pub fn trace(r: &gearscan::trace::TraceResult, out: &Path) {
     println!("tables in {}:", out.display());
     for f in &r.files {
         println!("  {}", f.display());
+    }
+}
+
+/// The figures `gearscan plot` wrote.
+pub fn plot(p: &gearscan::plot::Plotted) {
+    println!(
+        "plot: {} figures from tables {} → {}",
+        p.figures.len(),
+        p.tables.join(", "),
+        p.out.display()
+    );
+    for f in &p.figures {
+        let name = f.path.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
+        println!("  {name:<28} {}", f.what);
     }
 }

@@ -574,7 +574,7 @@ mod tests {
         let (a, b) = (p.gamma * (1.0 - w * w) / den, p.gamma * d * w / den);
         // Homogeneous part from x(0) = x′(0) = 0.
         let wd = (1.0 - d * d / 4.0).sqrt();
-        let (c1, c2) = (-a, -(b * w - d / 2.0 * a) / wd);
+        let (c1, c2) = (-a, -(b * w + d / 2.0 * a) / wd);
         let t_per = 2.0 * PI / w;
         for q in &tr.points {
             let t = q.t + 2.0 * t_per;

@@ -196,9 +196,11 @@ fn continuation_keeps_the_label_of_each_branch() {
             assert_eq!(b.outcomes[a.ic].label, a.label);
         }
     }
-    // The same through the library call that runs them.
+    // The same through the library call that runs all points together in
+    // lanes: identical outcomes (and the same labels after continuation).
     let again = basin::basins(&Duffing, &opts, &points, &starts, 0);
     for (a, b) in again.iter().zip(&bs) {
+        assert_eq!(a.outcomes, b.outcomes, "ω = {}", a.params.omega);
         assert_eq!(big(a), big(b));
     }
     // An attractor that continues none gets a fresh label, never reused.
@@ -506,5 +508,37 @@ fn bifurcation_and_trace_commands_write_their_tables() {
             .unwrap();
         assert_eq!(o.status.code(), Some(2), "{bad:?}");
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn diverging_starts_are_unsettled_and_nothing_aborts() {
+    // ω = 2 lies in the parametric instability of the paper preset: every
+    // start grows without bound, including the one that sizes the grid.
+    let mut s = scenario("paper", 2.0);
+    s.settings.transient = Periods::Fixed(20);
+    s.settings.record = Periods::Fixed(8);
+    let mut spec = basin::Spec::new(Range::single(2.0));
+    spec.x0 = Some(Range::parse("x0", "-3:3:4").unwrap());
+    spec.rounds = 2;
+    let dir = fresh("diverging");
+    let r = basin::job(&s, &spec, &dir, 0).unwrap();
+    // The v0 axis fell back to [−4, 4] (no response to size it by).
+    assert_eq!(
+        (r.grid.v0.start, r.grid.v0.stop, r.grid.v0.count),
+        (-4.0, 4.0, 4)
+    );
+    let b = &r.basins[0];
+    assert_eq!(b.outcomes.len(), 16);
+    assert!(b.attractors.is_empty());
+    assert_eq!(b.unsettled(), 16);
+    // Growing cases either diverge or, still bounded after two rounds, look
+    // chaotic until their observation diverges and drops the label.
+    assert!(
+        b.outcomes.iter().all(|o| o.label == basin::UNSETTLED),
+        "{:?}",
+        b.outcomes
+    );
+    check_tables(&dir, &["basins", "attractors"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -114,16 +114,16 @@ fn run_points(pts: &[Point]) -> Vec<Record> {
 struct Checks {
     rows: Vec<(String, String, String, String, String)>,
     total: usize,
-    /// The numeric check closest to its tolerance: (|Δ| / allowed, point, quantity).
-    worst: (f64, String, String),
+    /// Every numeric check's (|Δ| / allowed, point, quantity).
+    margins: Vec<(f64, String, String)>,
 }
 
 impl Checks {
     fn num(&mut self, id: &str, what: &str, got: f64, want: f64, tol: f64, tol_text: &str) {
         self.total += 1;
-        let ratio = (got - want).abs() / tol;
-        if tol > 0.0 && ratio > self.worst.0 {
-            self.worst = (ratio, id.into(), what.into());
+        if tol > 0.0 {
+            let ratio = (got - want).abs() / tol;
+            self.margins.push((ratio, id.into(), what.into()));
         }
         // Written so that a NaN fails.
         let within = (got - want).abs() <= tol;
@@ -152,11 +152,18 @@ impl Checks {
     }
 
     fn report(&self) -> String {
-        let (ratio, id, what) = &self.worst;
+        let mut m = self.margins.clone();
+        m.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let closest: Vec<String> = m
+            .iter()
+            .take(4)
+            .map(|(r, id, what)| format!("{id} {what} {r:.2}"))
+            .collect();
         let mut t = format!(
-            "{} of {} checks failed; closest to its limit: {id} {what} at {ratio:.2} of it\n{:<5} {:<22} {:>18} {:>18}  allowed\n",
+            "{} of {} checks failed; closest to their limits (|Δ| / allowed): {}\n{:<5} {:<22} {:>18} {:>18}  allowed\n",
             self.rows.len(),
             self.total,
+            closest.join(", "),
             "point",
             "quantity",
             "gearscan",

@@ -12,6 +12,8 @@ mod common;
 mod invariants;
 /// Exact linear response, form equivalence, Lyapunov sum, order, divergence.
 mod physics;
+/// `gearscan plot`: valid, non-blank PNGs of small result directories; bad directories.
+mod plot;
 /// `tests/data/points.json`: observables of an independent implementation.
 mod reference;
 /// kill -9 and resume, Ctrl-C, shards, the Slurm script.

@@ -202,6 +202,9 @@ pub fn centroid_distance(a: &[(f64, f64)], b: &[(f64, f64)]) -> f64 {
         return f64::INFINITY;
     }
     let (ca, cb) = (centroid(a), centroid(b));
+    if ![ca.0, ca.1, cb.0, cb.1].iter().all(|c| c.is_finite()) {
+        return f64::INFINITY;
+    }
     let d = (ca.0 - cb.0).abs().max((ca.1 - cb.1).abs());
     let r = d / orbit_scale(a).max(orbit_scale(b));
     if r.is_finite() { r } else { f64::INFINITY }
@@ -342,6 +345,38 @@ pub(crate) mod tests {
         let mut d = b.clone();
         d.x_rms *= 1.2;
         assert!(!same_attractor(&a, &d, 1e-3));
+    }
+
+    #[test]
+    fn reduce_orbit_finds_the_shortest_period_at_the_tolerance() {
+        // A period-2 orbit still converging along a multiplier near −1 can
+        // be detected as period 4: the four points are two, up to 1e-5.
+        let o = [
+            (1.0, 0.5),
+            (-1.0, 0.2),
+            (1.0 + 1e-5, 0.5),
+            (-1.0 - 1e-5, 0.2),
+        ];
+        assert_eq!(reduce_orbit(&o, 1e-3), &o[2..]);
+        assert_eq!(reduce_orbit(&o, 1e-7), &o[..]);
+        assert_eq!(reduce_orbit(&P3, 1e-3), &P3[..]);
+        let p1 = [(2.0, 1.0); 3];
+        assert_eq!(reduce_orbit(&p1, 1e-3).len(), 1);
+        assert!(reduce_orbit(&[], 1e-3).is_empty());
+    }
+
+    #[test]
+    fn centroid_distance_is_relative_and_compares_any_periods() {
+        let a = [(4.0, 0.0), (2.0, 0.0)];
+        let b = [(3.0, 0.5)];
+        assert!((centroid_distance(&a, &b) - 0.5 / 4.0).abs() < 1e-15);
+        assert_eq!(centroid_distance(&a, &b), centroid_distance(&b, &a));
+        assert_eq!(centroid_distance(&a, &[]), f64::INFINITY);
+        assert_eq!(centroid_distance(&a, &[(f64::NAN, 0.0)]), f64::INFINITY);
+        // Never more than the orbit distance of a cyclic shift.
+        let c = [(2.5, 0.1), (4.2, -0.1)];
+        let scale = orbit_scale(&a).max(orbit_scale(&c));
+        assert!(centroid_distance(&a, &c) <= orbit_distance(&a, &c) / scale);
     }
 
     #[test]
