@@ -175,9 +175,17 @@ impl RunFlags {
             text: text.clone(),
             why: why.into(),
         };
-        let (i, n) = text.split_once('/').ok_or_else(|| err("expected I/N, e.g. 3/8"))?;
-        let i: usize = i.trim().parse().map_err(|_| err("I is not a whole number"))?;
-        let n: usize = n.trim().parse().map_err(|_| err("N is not a whole number"))?;
+        let (i, n) = text
+            .split_once('/')
+            .ok_or_else(|| err("expected I/N, e.g. 3/8"))?;
+        let i: usize = i
+            .trim()
+            .parse()
+            .map_err(|_| err("I is not a whole number"))?;
+        let n: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| err("N is not a whole number"))?;
         if n == 0 || i >= n {
             return Err(err("needs 0 <= I < N"));
         }
@@ -209,8 +217,13 @@ fn name_value(text: &str) -> Result<(String, f64)> {
         text: text.into(),
         why: why.into(),
     };
-    let (n, v) = text.split_once('=').ok_or_else(|| err("expected NAME=VALUE"))?;
-    let v: f64 = v.trim().parse().map_err(|_| err("the value is not a number"))?;
+    let (n, v) = text
+        .split_once('=')
+        .ok_or_else(|| err("expected NAME=VALUE"))?;
+    let v: f64 = v
+        .trim()
+        .parse()
+        .map_err(|_| err("the value is not a number"))?;
     Ok((n.trim().to_string(), v))
 }
 
@@ -238,8 +251,12 @@ impl CaseArgs {
         };
         let rk4 = matches!(s.settings.method, Method::Rk4 { .. });
         s.settings.method = match self.integrator {
-            Some(Integrator::Rk4) => Method::Rk4 { steps_per_period: self.steps_per_period.unwrap_or(spp) },
-            None if rk4 => Method::Rk4 { steps_per_period: self.steps_per_period.unwrap_or(spp) },
+            Some(Integrator::Rk4) => Method::Rk4 {
+                steps_per_period: self.steps_per_period.unwrap_or(spp),
+            },
+            None if rk4 => Method::Rk4 {
+                steps_per_period: self.steps_per_period.unwrap_or(spp),
+            },
             _ => Method::Dp54 {
                 rtol: self.rtol.unwrap_or(rtol),
                 atol: self.atol.unwrap_or(atol),
@@ -360,7 +377,10 @@ impl SweepFlags {
                 });
             }
             s.params.get(name)?;
-            sw.line = Some(Axis { name: name.clone(), range: Range::parse(name, v)? });
+            sw.line = Some(Axis {
+                name: name.clone(),
+                range: Range::parse(name, v)?,
+            });
         }
         if let Some(d) = &self.direction {
             sw.direction = d.parse()?;

@@ -14,10 +14,18 @@ pub enum Error {
     UnknownParameter { name: String, hint: String },
     /// A value outside what the model or the integrator accepts.
     #[error("invalid value for `{name}`: {value} ({why})")]
-    InvalidValue { name: String, value: String, why: String },
+    InvalidValue {
+        name: String,
+        value: String,
+        why: String,
+    },
     /// Text that does not parse as what it should be.
     #[error("cannot parse `{name}` from `{text}`: {why}")]
-    Parse { name: String, text: String, why: String },
+    Parse {
+        name: String,
+        text: String,
+        why: String,
+    },
     /// A preset name that does not exist.
     #[error("unknown preset `{name}` (known: {known})")]
     UnknownPreset { name: String, known: String },
@@ -29,7 +37,11 @@ pub enum Error {
     Scenario { path: PathBuf, why: String },
     /// The work asked for is too large to be meant.
     #[error("{what} is {size}, above the limit of {limit}; pass --force if you mean it")]
-    TooLarge { what: String, size: usize, limit: usize },
+    TooLarge {
+        what: String,
+        size: usize,
+        limit: usize,
+    },
     /// Writing a result failed.
     #[error("writing {path}: {why}")]
     Write { path: PathBuf, why: String },
@@ -69,7 +81,10 @@ fn edit_distance(a: &str, b: &str) -> usize {
 mod tests {
     #[test]
     fn nearest_names_a_typo() {
-        assert_eq!(super::nearest("k_a", ["k_a1", "xi"]), " (did you mean `k_a1`?)");
+        assert_eq!(
+            super::nearest("k_a", ["k_a1", "xi"]),
+            " (did you mean `k_a1`?)"
+        );
         assert_eq!(super::nearest("zzzzzzzz", ["xi"]), "");
     }
 }

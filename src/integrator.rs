@@ -110,7 +110,14 @@ pub fn dp5_step<R: Real, A, const N: usize>(
     let err = comb(
         &z,
         h,
-        &[(E1, k1), (E3, &k3), (E4, &k4), (E5, &k5), (E6, &k6), (E7, &k7)],
+        &[
+            (E1, k1),
+            (E3, &k3),
+            (E4, &k4),
+            (E5, &k5),
+            (E6, &k6),
+            (E7, &k7),
+        ],
     );
     StepEnd {
         y: yn,
@@ -183,8 +190,11 @@ pub fn next_step<R: Real>(h: R, err: R, rejected_before: R::Mask) -> R {
 mod tests {
     use super::*;
 
+    /// A stepper of the test problem.
+    type Stepper = fn(&mut F, f64, f64, f64, &[f64; 2], &[f64; 2]) -> StepEnd<f64, (), 2>;
+
     /// y″ = −y: global error after integrating to t = 2 with fixed steps.
-    fn global_error(step: fn(&mut F, f64, f64, f64, &[f64; 2], &[f64; 2]) -> StepEnd<f64, (), 2>, n: usize) -> f64 {
+    fn global_error(step: Stepper, n: usize) -> f64 {
         let mut f: F = |_t, y| ([y[1], -y[0]], ());
         let h = 2.0 / n as f64;
         let mut y = [1.0, 0.0];

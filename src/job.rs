@@ -83,7 +83,14 @@ pub fn sweep(s: &Scenario, threads: usize) -> (SweepResult<Params>, Summary) {
     let start = Instant::now();
     let lines = plan::sweep_lines(s);
     let sw = s.sweep.as_ref().expect("a sweep scenario");
-    let result = crate::sweep::run(&model(s), &s.settings, &lines, sw.direction, sw.refine, threads);
+    let result = crate::sweep::run(
+        &model(s),
+        &s.settings,
+        &lines,
+        sw.direction,
+        sw.refine,
+        threads,
+    );
     let mut summary = Summary::default();
     result.records.iter().for_each(|r| summary.add(r));
     summary.elapsed = start.elapsed();
@@ -91,9 +98,15 @@ pub fn sweep(s: &Scenario, threads: usize) -> (SweepResult<Params>, Summary) {
 }
 
 /// `line` and `direction` columns, `per(r)` rows for each record.
-fn line_columns(records: &[CaseRecord<Params>], per: impl Fn(&CaseRecord<Params>) -> usize) -> Vec<Column> {
+fn line_columns(
+    records: &[CaseRecord<Params>],
+    per: impl Fn(&CaseRecord<Params>) -> usize,
+) -> Vec<Column> {
     let rep = |f: &dyn Fn(&CaseRecord<Params>) -> u64| -> Vec<u64> {
-        records.iter().flat_map(|r| std::iter::repeat_n(f(r), per(r))).collect()
+        records
+            .iter()
+            .flat_map(|r| std::iter::repeat_n(f(r), per(r)))
+            .collect()
     };
     vec![
         Column {
@@ -133,13 +146,30 @@ pub fn write_sweep_part(
     Ok(vec![
         output::write_cases_with(dir, part, line_columns(records, |_| 1), records, &meta)?,
         output::write_table(dir, output::STROBE, part, &strobe, &meta)?,
-        output::write_table(dir, "jumps", part, &crate::sweep::jumps_columns(jumps, line_name), &meta)?,
-        output::write_table(dir, "windows", part, &crate::sweep::windows_columns(windows, line_name), &meta)?,
+        output::write_table(
+            dir,
+            "jumps",
+            part,
+            &crate::sweep::jumps_columns(jumps, line_name),
+            &meta,
+        )?,
+        output::write_table(
+            dir,
+            "windows",
+            part,
+            &crate::sweep::windows_columns(windows, line_name),
+            &meta,
+        )?,
     ])
 }
 
 /// Write one part of a grid's tables `cases`, `strobe`; returns the files.
-pub fn write_grid_part(dir: &Path, part: &str, s: &Scenario, records: &[CaseRecord<Params>]) -> Result<Vec<PathBuf>> {
+pub fn write_grid_part(
+    dir: &Path,
+    part: &str,
+    s: &Scenario,
+    records: &[CaseRecord<Params>],
+) -> Result<Vec<PathBuf>> {
     let meta = metadata(s);
     Ok(vec![
         output::write_cases(dir, part, records, &meta)?,
@@ -150,18 +180,33 @@ pub fn write_grid_part(dir: &Path, part: &str, s: &Scenario, records: &[CaseReco
 /// Time a small sample of the scenario's cases (every lane of every thread
 /// busy once); returns (cases, seconds).
 pub fn calibrate(s: &Scenario, threads: usize) -> (usize, f64) {
-    let threads = if threads == 0 { rayon::current_num_threads() } else { threads };
+    let threads = if threads == 0 {
+        rayon::current_num_threads()
+    } else {
+        threads
+    };
     let n = (threads * crate::lanes::WIDTH).min(s.cases().max(1));
     let all: Vec<Params> = match &s.sweep {
-        Some(_) => plan::sweep_lines(s).into_iter().flat_map(|l| l.points).collect(),
+        Some(_) => plan::sweep_lines(s)
+            .into_iter()
+            .flat_map(|l| l.points)
+            .collect(),
         None => Vec::new(),
     };
-    let total = if s.sweep.is_some() { all.len() } else { s.cases() };
+    let total = if s.sweep.is_some() {
+        all.len()
+    } else {
+        s.cases()
+    };
     let chains: Vec<Chain<Params>> = (0..n)
         .map(|k| {
             // Spread the sample evenly over the cases.
             let i = k * total / n;
-            let p = if s.sweep.is_some() { all[i].clone() } else { plan::grid_case(s, i) };
+            let p = if s.sweep.is_some() {
+                all[i].clone()
+            } else {
+                plan::grid_case(s, i)
+            };
             Chain {
                 id: k as u64,
                 points: vec![p],

@@ -42,7 +42,14 @@ fn run() -> anyhow::Result<()> {
                 Some(out) => write_run("sweep", &s, out, a.case.threads, &a.run),
                 None => {
                     let (result, summary) = gearscan::job::sweep(&s, a.case.threads);
-                    report::sweep(&s, &result.jumps, &result.windows, &summary, result.refine_cases, None);
+                    report::sweep(
+                        &s,
+                        &result.jumps,
+                        &result.windows,
+                        &summary,
+                        result.refine_cases,
+                        None,
+                    );
                     Ok(())
                 }
             }
@@ -106,7 +113,13 @@ fn run() -> anyhow::Result<()> {
 static STOP: AtomicBool = AtomicBool::new(false);
 
 /// A run into a directory: chunked, resumable, shardable, interruptible.
-fn write_run(what: &str, s: &Scenario, out: &Path, threads: usize, flags: &cli::RunFlags) -> anyhow::Result<()> {
+fn write_run(
+    what: &str,
+    s: &Scenario,
+    out: &Path,
+    threads: usize,
+    flags: &cli::RunFlags,
+) -> anyhow::Result<()> {
     let shard = flags.shard()?;
     if flags.dry_run {
         return report::dry_run(s, shard, threads);

@@ -59,7 +59,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         path: path.into(),
         why: e.to_string(),
     };
-    let name = path.file_name().map_or("file".into(), |n| n.to_string_lossy().into_owned());
+    let name = path
+        .file_name()
+        .map_or("file".into(), |n| n.to_string_lossy().into_owned());
     // The pid keeps shards that start together off each other's temporaries.
     let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
     let mut f = fs::File::create(&tmp).map_err(fail)?;
@@ -93,7 +95,11 @@ fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
 /// The scenario a directory holds, if it is a scan directory.
 pub fn read_info(dir: &Path) -> Result<Option<ScanInfo>> {
     let p = dir.join(SCENARIO_FILE);
-    if p.exists() { read_json(&p).map(Some) } else { Ok(None) }
+    if p.exists() {
+        read_json(&p).map(Some)
+    } else {
+        Ok(None)
+    }
 }
 
 /// Every shard manifest in `dir`.
@@ -105,9 +111,9 @@ pub fn read_manifests(dir: &Path) -> Result<Vec<Manifest>> {
     let mut paths: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
-            p.file_name().and_then(|n| n.to_str()).is_some_and(|n| {
-                n.starts_with("manifest-shard-") && n.ends_with(".json")
-            })
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("manifest-shard-") && n.ends_with(".json"))
         })
         .collect();
     paths.sort();
@@ -173,7 +179,9 @@ impl ScanDir {
             fs::create_dir_all(dir).map_err(|e| refuse(format!("cannot be created: {e}")))?;
             write_atomic(
                 &dir.join(SCENARIO_FILE),
-                serde_json::to_string_pretty(&info).expect("serializes").as_bytes(),
+                serde_json::to_string_pretty(&info)
+                    .expect("serializes")
+                    .as_bytes(),
             )
             .map_err(|e| refuse(format!("is not writable: {e}")))?;
         } else {
@@ -216,7 +224,10 @@ impl ScanDir {
                     old.chunks
                 )));
             }
-            finished = manifests.iter().flat_map(|m| m.finished.iter().copied()).collect();
+            finished = manifests
+                .iter()
+                .flat_map(|m| m.finished.iter().copied())
+                .collect();
         }
         Ok(ScanDir {
             dir: dir.into(),
@@ -251,7 +262,10 @@ pub fn status(dir: &Path) -> Result<Status> {
         why: "holds no gearscan scan (no scenario.json)".into(),
     })?;
     let manifests = read_manifests(dir)?;
-    let finished = manifests.iter().flat_map(|m| m.finished.iter().copied()).collect();
+    let finished = manifests
+        .iter()
+        .flat_map(|m| m.finished.iter().copied())
+        .collect();
     Ok(Status {
         info,
         manifests,

@@ -345,7 +345,6 @@ impl Gear {
                 }),
         }
     }
-
 }
 
 /// Dead zone of half-width 1: f(u) = u − clamp(u, −1, 1), and f′(u).
@@ -520,10 +519,14 @@ impl Oscillator for Gear {
             (Form::Relative, _) | (Form::Absolute, Ste::Parabolic) => (x, v),
             (Form::Absolute, Ste::Sine) => {
                 // e(0) and e′(0) of the sine STE.
-                let (e, ed) = p.e_r.iter().enumerate().fold((p.e_0, 0.0), |(e, ed), (j, h)| {
-                    let jw = (j + 1) as f64 * p.omega;
-                    (e + h.amp * h.phase.cos(), ed - jw * h.amp * h.phase.sin())
-                });
+                let (e, ed) = p
+                    .e_r
+                    .iter()
+                    .enumerate()
+                    .fold((p.e_0, 0.0), |(e, ed), (j, h)| {
+                        let jw = (j + 1) as f64 * p.omega;
+                        (e + h.amp * h.phase.cos(), ed - jw * h.amp * h.phase.sin())
+                    });
                 (x + e, v + ed)
             }
         }
@@ -563,7 +566,10 @@ mod tests {
         assert!(p.set("k_a0", 1.0).is_err());
         assert!(p.set("omega", 0.0).is_err());
         assert!(p.set("xi", f64::NAN).is_err());
-        assert!(matches!(p.set("k_a", 1.0), Err(Error::UnknownParameter { .. })));
+        assert!(matches!(
+            p.set("k_a", 1.0),
+            Err(Error::UnknownParameter { .. })
+        ));
     }
 
     #[test]
@@ -577,7 +583,10 @@ mod tests {
         // x″ from the relative form equals y″ − e″ from the absolute form.
         let p = Params::paper();
         let rel = Gear::new(Form::Relative, Ste::Sine, [&p]);
-        let abs = Gear { form: Form::Absolute, ..rel };
+        let abs = Gear {
+            form: Form::Absolute,
+            ..rel
+        };
         let (lr, la) = (rel.new_lanes::<f64>(), abs.new_lanes::<f64>());
         for &(tau, x, v) in &[(0.3, 2.5, 0.1), (-1.0, 0.2, -0.4), (2.0, -3.0, 1.0)] {
             let er = rel.eval(&lr, tau, x, v);

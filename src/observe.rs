@@ -64,7 +64,8 @@ pub fn interior_extremum<R: Real>(h: R, s: &Jet<R>, e: &Jet<R>) -> (R::Mask, R) 
     let mut t = (s.v / safe).max(zero).min(one);
     let c = R::splat;
     for _ in 0..6 {
-        let d1 = p[1] + t * (c(2.0) * p[2] + t * (c(3.0) * p[3] + t * (c(4.0) * p[4] + t * c(5.0) * p[5])));
+        let d1 = p[1]
+            + t * (c(2.0) * p[2] + t * (c(3.0) * p[3] + t * (c(4.0) * p[4] + t * c(5.0) * p[5])));
         let d2 = c(2.0) * p[2] + t * (c(6.0) * p[3] + t * (c(12.0) * p[4] + t * c(20.0) * p[5]));
         let d2 = R::select(d2.abs().gt(c(1e-300)), d2, one);
         t = (t - d1 / d2).max(zero).min(one);

@@ -34,7 +34,8 @@ pub fn grid_case(s: &Scenario, mut i: usize) -> Params {
     for axis in s.axes.iter().rev() {
         let n = axis.range.count;
         let values = axis.range.values();
-        p.set(&axis.name, values[i % n]).expect("axes are validated");
+        p.set(&axis.name, values[i % n])
+            .expect("axes are validated");
         i /= n;
     }
     p
@@ -60,16 +61,24 @@ pub fn grid_chunk_chains(s: &Scenario, range: std::ops::Range<usize>) -> Vec<Cha
 /// of case indices (grids), in id order.
 pub fn chunks(s: &Scenario) -> Vec<std::ops::Range<usize>> {
     let (n, size) = match &s.sweep {
-        Some(sw) => (sw.line.as_ref().map_or(1, |a| a.range.count), s.chunk_size.unwrap_or(1)),
+        Some(sw) => (
+            sw.line.as_ref().map_or(1, |a| a.range.count),
+            s.chunk_size.unwrap_or(1),
+        ),
         None => (s.cases(), s.chunk_size.unwrap_or(256)),
     };
-    (0..n.div_ceil(size)).map(|c| c * size..((c + 1) * size).min(n)).collect()
+    (0..n.div_ceil(size))
+        .map(|c| c * size..((c + 1) * size).min(n))
+        .collect()
 }
 
 /// Highest harmonic any case of the scenario can have.
 pub fn harmonics(s: &Scenario) -> usize {
     let mut p = s.params.clone();
-    let axes = s.axes.iter().chain(s.sweep.iter().flat_map(|sw| sw.line.iter()));
+    let axes = s
+        .axes
+        .iter()
+        .chain(s.sweep.iter().flat_map(|sw| sw.line.iter()));
     for a in axes {
         p.set(&a.name, a.range.stop).expect("axes are validated");
     }
@@ -83,7 +92,10 @@ pub fn sweep_lines(s: &Scenario) -> Vec<crate::sweep::Line<Params>> {
         return Vec::new();
     };
     let omegas = sw.omega.values();
-    let values = sw.line.as_ref().map_or(vec![f64::NAN], |a| a.range.values());
+    let values = sw
+        .line
+        .as_ref()
+        .map_or(vec![f64::NAN], |a| a.range.values());
     values
         .iter()
         .enumerate()
@@ -117,8 +129,22 @@ mod tests {
     fn grid_is_row_major() {
         let mut s = Scenario::from_preset("paper").unwrap();
         s.axes = vec![
-            Axis { name: "f_p".into(), range: Range { start: 1.0, stop: 2.0, count: 2 } },
-            Axis { name: "omega".into(), range: Range { start: 0.1, stop: 0.3, count: 3 } },
+            Axis {
+                name: "f_p".into(),
+                range: Range {
+                    start: 1.0,
+                    stop: 2.0,
+                    count: 2,
+                },
+            },
+            Axis {
+                name: "omega".into(),
+                range: Range {
+                    start: 0.1,
+                    stop: 0.3,
+                    count: 3,
+                },
+            },
         ];
         let c = grid_chains(&s);
         assert_eq!(c.len(), 6);

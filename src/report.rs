@@ -10,7 +10,9 @@ use gearscan::scenario::Scenario;
 
 /// A fresh output directory name: `gearscan-out/<what>-<UTC time>`.
 pub fn default_out(what: &str) -> PathBuf {
-    let secs = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs());
+    let secs = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
     let (days, rem) = ((secs / 86_400) as i64, secs % 86_400);
     // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
     let z = days + 719_468;
@@ -59,8 +61,14 @@ pub fn point(s: &Scenario, r: &CaseRecord<Params>, json: bool) -> anyhow::Result
         "ω = {}  f_p = {}  a = {}  ({} form, {} STE, preset {})",
         p.omega, p.f_p, p.a, s.form, s.ste, s.preset
     );
-    println!("status   {}   class {}   period {}", r.status, r.class, r.period);
-    println!("regime   {}   impacts/period {:.4}", r.regime, r.impacts_per_period);
+    println!(
+        "status   {}   class {}   period {}",
+        r.status, r.class, r.period
+    );
+    println!(
+        "regime   {}   impacts/period {:.4}",
+        r.regime, r.impacts_per_period
+    );
     println!(
         "x        mean {:.8}  rms {:.8}  std {:.8}",
         r.x_mean, r.x_rms, r.x_std
@@ -78,7 +86,10 @@ pub fn point(s: &Scenario, r: &CaseRecord<Params>, json: bool) -> anyhow::Result
 }
 
 fn counts(m: &std::collections::BTreeMap<&'static str, usize>) -> String {
-    m.iter().map(|(k, v)| format!("{k} {v}")).collect::<Vec<_>>().join(", ")
+    m.iter()
+        .map(|(k, v)| format!("{k} {v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// Print the summary of a grid or scan.
@@ -97,7 +108,11 @@ pub fn summary(what: &str, s: &Summary, out: &Path) {
     let mut tables: Vec<String> = s
         .files
         .iter()
-        .filter_map(|f| f.parent()?.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .filter_map(|f| {
+            f.parent()?
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+        })
         .collect();
     tables.sort();
     tables.dedup();
@@ -112,18 +127,32 @@ pub fn summary(what: &str, s: &Summary, out: &Path) {
 use gearscan::sweep::{JumpRow, WindowRow};
 
 fn side(s: &gearscan::sweep::Side) -> String {
-    format!("{:>9.4} {:>3} {:<12} {}", s.x_rms, s.period, s.regime, s.class)
+    format!(
+        "{:>9.4} {:>3} {:<12} {}",
+        s.x_rms, s.period, s.regime, s.class
+    )
 }
 
 fn line_label(param: &str, v: f64) -> String {
-    if v.is_nan() { "-".into() } else { format!("{param}={v}") }
+    if v.is_nan() {
+        "-".into()
+    } else {
+        format!("{param}={v}")
+    }
 }
 
 /// The jumps as a readable table.
 pub fn jumps_table(param: &str, jumps: &[JumpRow]) {
     println!(
         "{:<4} {:<5} {:<12} {:>9} {:>9} {:>10}  {:<18} {:<34} after",
-        "line", "dir", "", "ω before", "ω after", "ω jump", "changed", "before (x_rms period regime class)"
+        "line",
+        "dir",
+        "",
+        "ω before",
+        "ω after",
+        "ω jump",
+        "changed",
+        "before (x_rms period regime class)"
     );
     for j in jumps {
         println!(
@@ -207,7 +236,13 @@ pub fn resume_command(out: &Path, (i, n): (usize, usize)) -> String {
 }
 
 /// Print what a run into a directory did.
-pub fn outcome(what: &str, s: &Scenario, o: &gearscan::scan::Outcome, out: &Path, shard: (usize, usize)) {
+pub fn outcome(
+    what: &str,
+    s: &Scenario,
+    o: &gearscan::scan::Outcome,
+    out: &Path,
+    shard: (usize, usize),
+) {
     if o.interrupted {
         println!(
             "chunks: {} written now, {} of {} finished",
@@ -216,7 +251,14 @@ pub fn outcome(what: &str, s: &Scenario, o: &gearscan::scan::Outcome, out: &Path
         return;
     }
     if what == "sweep" {
-        sweep(s, &o.jumps, &o.windows, &o.summary, o.refine_cases, Some(out));
+        sweep(
+            s,
+            &o.jumps,
+            &o.windows,
+            &o.summary,
+            o.refine_cases,
+            Some(out),
+        );
         return;
     }
     if s.sweep.is_some() {
@@ -251,14 +293,24 @@ pub fn status(dir: &Path) -> anyhow::Result<()> {
     );
     for m in &st.manifests {
         let mine = gearscan::scan::shard_chunks(total, (m.shard, m.shards)).len();
-        println!("  shard {}/{}: {} of {} chunks finished", m.shard, m.shards, m.finished.len(), mine);
+        println!(
+            "  shard {}/{}: {} of {} chunks finished",
+            m.shard,
+            m.shards,
+            m.finished.len(),
+            mine
+        );
     }
     let pct = 100.0 * st.finished.len() as f64 / total.max(1) as f64;
     println!(
         "finished: {} of {} chunks ({pct:.1}%){}",
         st.finished.len(),
         total,
-        if st.finished.len() == total { ": complete" } else { "" }
+        if st.finished.len() == total {
+            ": complete"
+        } else {
+            ""
+        }
     );
     Ok(())
 }
@@ -271,9 +323,16 @@ pub fn dry_run(s: &Scenario, shard: (usize, usize), threads: usize) -> anyhow::R
     let my_cases = (cases as f64 * mine as f64 / chunks.len().max(1) as f64).round() as usize;
     let (n, secs) = gearscan::job::calibrate(s, threads);
     let rate = n as f64 / secs.max(1e-9);
-    println!("scenario `{}`: {cases} cases in {} chunks", s.name, chunks.len());
+    println!(
+        "scenario `{}`: {cases} cases in {} chunks",
+        s.name,
+        chunks.len()
+    );
     if shard.1 > 1 {
-        println!("shard {}/{}: {mine} chunks, about {my_cases} cases", shard.0, shard.1);
+        println!(
+            "shard {}/{}: {mine} chunks, about {my_cases} cases",
+            shard.0, shard.1
+        );
     }
     println!(
         "calibration: {n} cases in {secs:.2} s ({rate:.0} cases/s); estimated run time {} (plus jump refinement)",
@@ -300,7 +359,9 @@ pub fn presets(name: Option<&str>) -> anyhow::Result<()> {
             for (n, d) in PRESETS {
                 println!("{n:<12} {d}");
             }
-            println!("\n`gearscan presets NAME > my.toml` writes one to edit; run it with `gearscan scan my.toml`.");
+            println!(
+                "\n`gearscan presets NAME > my.toml` writes one to edit; run it with `gearscan scan my.toml`."
+            );
         }
         Some(n) => {
             let s = preset(n)?;
@@ -472,7 +533,10 @@ pub fn plot(p: &gearscan::plot::Plotted) {
         p.out.display()
     );
     for f in &p.figures {
-        let name = f.path.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
+        let name = f
+            .path
+            .file_name()
+            .map_or(String::new(), |n| n.to_string_lossy().into_owned());
         println!("  {name:<28} {}", f.what);
     }
 }

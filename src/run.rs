@@ -133,7 +133,14 @@ pub fn run_with<R: Real, M: Oscillator>(
     threads: usize,
     sink: &(dyn Fn(CaseRecord<M::Params>) + Sync),
 ) {
-    run_until::<R, M>(model, settings, chains, threads, sink, &AtomicBool::new(false));
+    run_until::<R, M>(
+        model,
+        settings,
+        chains,
+        threads,
+        sink,
+        &AtomicBool::new(false),
+    );
 }
 
 /// [`run_with`] that returns early, leaving chains unfinished, once `stop`
@@ -180,7 +187,9 @@ pub fn collect<R: Real, M: Oscillator>(
 ) -> Vec<CaseRecord<M::Params>> {
     let out = std::sync::Mutex::new(Vec::new());
     run_with::<R, M>(model, settings, chains, threads, &|r| {
-        out.lock().expect("no panics while holding the lock").push(r)
+        out.lock()
+            .expect("no panics while holding the lock")
+            .push(r)
     });
     let mut v = out.into_inner().expect("no panics while holding the lock");
     v.sort_by_key(|r| (r.chain, r.index));
@@ -552,7 +561,14 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         }
     }
 
-    fn load(&mut self, i: usize, chain: usize, point: usize, start: Option<(f64, f64)>, h: Option<f64>) {
+    fn load(
+        &mut self,
+        i: usize,
+        chain: usize,
+        point: usize,
+        start: Option<(f64, f64)>,
+        h: Option<f64>,
+    ) {
         let p = &self.chains[chain].points[point];
         self.model.load(&mut self.lanes, i, p);
         let omega = self.model.omega(p);
@@ -626,16 +642,25 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let recorded = slot.period.saturating_sub(slot.n_t);
         let ok = status == Status::Ok;
         let nan = f64::NAN;
-        let (mut x_mean, mut x_rms, mut x_std, mut x_min, mut x_max, mut ipp) = (nan, nan, nan, nan, nan, nan);
+        let (mut x_mean, mut x_rms, mut x_std, mut x_min, mut x_max, mut ipp) =
+            (nan, nan, nan, nan, nan, nan);
         let (mut l1, mut l2, mut resid) = (nan, nan, nan);
         let (mut period, mut class, mut reg) = (0, Class::Unbounded, Regime::Unbounded);
         if ok {
             period = detect_period(&slot.strobe, self.s.max_period as usize, self.s.period_rtol);
             // Average over the last whole number of periods of the orbit.
             let n = slot.sums.len();
-            let whole = if period > 0 { n - n % period as usize } else { n };
+            let whole = if period > 0 {
+                n - n % period as usize
+            } else {
+                n
+            };
             let end = slot.sums[n - 1];
-            let base = if whole < n { slot.sums[n - whole - 1] } else { [0.0; 3] };
+            let base = if whole < n {
+                slot.sums[n - whole - 1]
+            } else {
+                [0.0; 3]
+            };
             let tw = whole as f64 * t;
             let c = self.shift.lane(i);
             let m = (end[0] - base[0]) / tw;
@@ -655,7 +680,11 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             class = classify(period, (N == 8).then_some(l1), self.s.lyap_tol);
             reg = regime(x_min, x_max);
         }
-        let strobe = if ok { std::mem::take(&mut slot.strobe) } else { Vec::new() };
+        let strobe = if ok {
+            std::mem::take(&mut slot.strobe)
+        } else {
+            Vec::new()
+        };
         CaseRecord {
             chain: self.chains[slot.chain].id,
             index: slot.point as u32,

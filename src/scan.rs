@@ -159,10 +159,17 @@ pub fn run(s: &Scenario, dir: &Path, o: &Options) -> Result<Outcome> {
             next += 1;
         }
         let got = Mutex::new(Vec::new());
-        let done = run_until::<crate::lanes::Wide, _>(&model, &s.settings, &chains, o.threads, &|r| {
-            got.lock().expect("no panic holds the lock").push(r);
-            (o.progress)(Event::Case);
-        }, o.stop);
+        let done = run_until::<crate::lanes::Wide, _>(
+            &model,
+            &s.settings,
+            &chains,
+            o.threads,
+            &|r| {
+                got.lock().expect("no panic holds the lock").push(r);
+                (o.progress)(Event::Case);
+            },
+            o.stop,
+        );
         if !done {
             out.interrupted = true;
             break;
@@ -175,8 +182,15 @@ pub fn run(s: &Scenario, dir: &Path, o: &Options) -> Result<Outcome> {
                     .iter()
                     .flat_map(|&c| lines[chunks[c].clone()].iter().cloned())
                     .collect();
-                let Some(r) = sweep::analyse(&model, &s.settings, &wave_lines, records, sw.refine, o.threads, o.stop)
-                else {
+                let Some(r) = sweep::analyse(
+                    &model,
+                    &s.settings,
+                    &wave_lines,
+                    records,
+                    sw.refine,
+                    o.threads,
+                    o.stop,
+                ) else {
                     out.interrupted = true;
                     break;
                 };
@@ -207,8 +221,12 @@ fn write_sweep_wave(
 ) -> Result<usize> {
     for &c in wave {
         let lr = &chunks[c];
-        let records: Vec<CaseRecord<Params>> =
-            r.records.iter().filter(|x| in_lines(x.chain, lr)).cloned().collect();
+        let records: Vec<CaseRecord<Params>> = r
+            .records
+            .iter()
+            .filter(|x| in_lines(x.chain, lr))
+            .cloned()
+            .collect();
         let jumps: Vec<JumpRow> = r
             .jumps
             .iter()

@@ -39,7 +39,10 @@ impl Range {
             why: why.into(),
         };
         let num = |s: &str| -> Result<f64> {
-            let v: f64 = s.trim().parse().map_err(|_| err(&format!("`{s}` is not a number")))?;
+            let v: f64 = s
+                .trim()
+                .parse()
+                .map_err(|_| err(&format!("`{s}` is not a number")))?;
             if v.is_finite() {
                 Ok(v)
             } else {
@@ -80,7 +83,9 @@ impl Range {
             return Err(err("start must not exceed stop".into()));
         }
         if self.count == 1 && self.start != self.stop {
-            return Err(err("one point needs start = stop (or give a single value)".into()));
+            return Err(err(
+                "one point needs start = stop (or give a single value)".into()
+            ));
         }
         Ok(())
     }
@@ -194,7 +199,11 @@ impl Scenario {
     pub fn cases(&self) -> usize {
         if let Some(sw) = &self.sweep {
             let lines = sw.line.as_ref().map_or(1, |a| a.range.count);
-            let dirs = if sw.direction == Direction::Both { 2 } else { 1 };
+            let dirs = if sw.direction == Direction::Both {
+                2
+            } else {
+                1
+            };
             return sw.omega.count.saturating_mul(lines).saturating_mul(dirs);
         }
         self.axes
@@ -227,7 +236,10 @@ impl Scenario {
         }
         let mut axes = self.axes.clone();
         if let Some(sw) = &self.sweep {
-            axes.push(Axis { name: "omega".into(), range: sw.omega });
+            axes.push(Axis {
+                name: "omega".into(),
+                range: sw.omega,
+            });
             axes.extend(sw.line.clone());
             if let Some(w) = sw.refine {
                 if !(w.is_finite() && w > 0.0) {
@@ -295,7 +307,11 @@ pub fn validate_settings(s: &Settings) -> Result<()> {
                 }
             }
             if rtol < 1e-14 {
-                return bad("rtol", rtol.to_string(), "below 1e-14 the step size underflows");
+                return bad(
+                    "rtol",
+                    rtol.to_string(),
+                    "below 1e-14 the step size underflows",
+                );
             }
         }
         Method::Rk4 { steps_per_period } => {
@@ -319,7 +335,11 @@ pub fn validate_settings(s: &Settings) -> Result<()> {
         }
     }
     if s.max_period == 0 || s.max_period > 1000 {
-        return bad("max-period", s.max_period.to_string(), "must be in 1..=1000");
+        return bad(
+            "max-period",
+            s.max_period.to_string(),
+            "must be in 1..=1000",
+        );
     }
     for (name, v) in [
         ("period-tol", s.period_rtol),
@@ -342,7 +362,9 @@ mod tests {
         let r = Range::parse("omega", "0.1:0.5:5").unwrap();
         assert_eq!(r.values(), vec![0.1, 0.2, 0.30000000000000004, 0.4, 0.5]);
         assert_eq!(Range::parse("omega", "0.7").unwrap().values(), vec![0.7]);
-        for bad in ["", "a:b:c", "1:0:3", "0:1:0", "0:1:1", "nan", "0:inf:3", "1:2", "0:1:-3", "0:1:2.5"] {
+        for bad in [
+            "", "a:b:c", "1:0:3", "0:1:0", "0:1:1", "nan", "0:inf:3", "1:2", "0:1:-3", "0:1:2.5",
+        ] {
             assert!(Range::parse("omega", bad).is_err(), "{bad}");
         }
     }
@@ -353,14 +375,22 @@ mod tests {
         assert!(s.validate(false).is_ok());
         s.axes.push(Axis {
             name: "omega".into(),
-            range: Range { start: -1.0, stop: 1.0, count: 3 },
+            range: Range {
+                start: -1.0,
+                stop: 1.0,
+                count: 3,
+            },
         });
         assert!(s.validate(false).is_err());
         s.axes[0].range.start = 0.1;
         assert!(s.validate(false).is_ok());
         s.axes.push(Axis {
             name: "f_p".into(),
-            range: Range { start: 0.0, stop: 1.0, count: MAX_CASES },
+            range: Range {
+                start: 0.0,
+                stop: 1.0,
+                count: MAX_CASES,
+            },
         });
         assert!(matches!(s.validate(false), Err(Error::TooLarge { .. })));
         assert!(s.validate(true).is_ok());

@@ -208,7 +208,8 @@ impl File {
                     return Err(Error::InvalidValue {
                         name: "sweep.line".into(),
                         value: "incomplete".into(),
-                        why: "`line` (a parameter name) and `values` (its range) go together".into(),
+                        why: "`line` (a parameter name) and `values` (its range) go together"
+                            .into(),
                     });
                 }
             };
@@ -298,7 +299,12 @@ fn toml_error(text: &str, e: &toml::de::Error) -> String {
     let msg = e.message().trim().replace('\n', " ");
     let at = e
         .span()
-        .map(|sp| format!("line {}: ", text[..sp.start.min(text.len())].lines().count().max(1)))
+        .map(|sp| {
+            format!(
+                "line {}: ",
+                text[..sp.start.min(text.len())].lines().count().max(1)
+            )
+        })
         .unwrap_or_default();
     let hint = msg
         .strip_prefix("unknown field `")
@@ -348,14 +354,38 @@ pub fn to_toml(s: &Scenario, description: Option<&str>) -> String {
 
 /// The built-in scenario presets: (name, description).
 pub const PRESETS: [(&str, &str); 8] = [
-    ("default", "paper-light; ω ∈ [0.6, 1] across the coexistence window and the chaotic band, eight loads f_p = 0.141 … 0.211 around 0.171, both directions"),
-    ("paper", "MODEL.md's defaults (f_p = 2), one sweep over ω ∈ [0.01, 1]"),
-    ("paper-light", "paper with f_p = 0.171 (mean load 0.3), one sweep over ω ∈ [0.01, 1]"),
-    ("fig4a", "seed paper Fig. 4(a): relative form, sine STE, f_p = 2, ω ∈ [0.01, 1]"),
-    ("fig4b", "seed paper Fig. 4(b): the same in the absolute form"),
-    ("fig5", "seed paper Fig. 5: loads f_p = 1 and 3, ω ∈ [0.01, 1]"),
-    ("fig6", "seed paper Fig. 6: parabolic STE (a = 10.1, the sine STE's peak-to-peak), absolute form, ω ∈ [0.01, 2]"),
-    ("fig7", "seed paper Fig. 7: bifurcation diagram at f_p = 1 (the strobe table), ω ∈ [0.01, 1]"),
+    (
+        "default",
+        "paper-light; ω ∈ [0.6, 1] across the coexistence window and the chaotic band, eight loads f_p = 0.141 … 0.211 around 0.171, both directions",
+    ),
+    (
+        "paper",
+        "MODEL.md's defaults (f_p = 2), one sweep over ω ∈ [0.01, 1]",
+    ),
+    (
+        "paper-light",
+        "paper with f_p = 0.171 (mean load 0.3), one sweep over ω ∈ [0.01, 1]",
+    ),
+    (
+        "fig4a",
+        "seed paper Fig. 4(a): relative form, sine STE, f_p = 2, ω ∈ [0.01, 1]",
+    ),
+    (
+        "fig4b",
+        "seed paper Fig. 4(b): the same in the absolute form",
+    ),
+    (
+        "fig5",
+        "seed paper Fig. 5: loads f_p = 1 and 3, ω ∈ [0.01, 1]",
+    ),
+    (
+        "fig6",
+        "seed paper Fig. 6: parabolic STE (a = 10.1, the sine STE's peak-to-peak), absolute form, ω ∈ [0.01, 2]",
+    ),
+    (
+        "fig7",
+        "seed paper Fig. 7: bifurcation diagram at f_p = 1 (the strobe table), ω ∈ [0.01, 1]",
+    ),
 ];
 
 /// A built-in scenario by name (see [`PRESETS`]).
@@ -376,7 +406,10 @@ pub fn preset(name: &str) -> Result<Scenario> {
     };
     let full = "0.01:1:199";
     let (params, s) = match name {
-        "default" => ("paper-light", sweep("0.6:1:401", Some(("f_p", "0.141:0.211:8")))?),
+        "default" => (
+            "paper-light",
+            sweep("0.6:1:401", Some(("f_p", "0.141:0.211:8")))?,
+        ),
         "paper" | "fig4a" | "fig4b" => ("paper", sweep(full, None)?),
         "paper-light" => ("paper-light", sweep(full, None)?),
         "fig5" => ("paper", sweep(full, Some(("f_p", "1:3:2")))?),

@@ -141,8 +141,16 @@ pub fn run<M: Oscillator>(
     threads: usize,
 ) -> SweepResult<M::Params> {
     let records = collect::<Wide, M>(model, settings, &chains(lines, direction), threads);
-    analyse(model, settings, lines, records, refine, threads, &AtomicBool::new(false))
-        .expect("never stopped")
+    analyse(
+        model,
+        settings,
+        lines,
+        records,
+        refine,
+        threads,
+        &AtomicBool::new(false),
+    )
+    .expect("never stopped")
 }
 
 /// Jumps and windows of finished sweeps (`records` in (chain, index) order);
@@ -276,9 +284,14 @@ fn bisect<M: Oscillator>(
             })
             .collect();
         let done = Mutex::new(Vec::new());
-        let finished = run_until::<Wide, M>(model, settings, &trials, threads, &|r| {
-            done.lock().expect("no panic holds the lock").push(r)
-        }, stop);
+        let finished = run_until::<Wide, M>(
+            model,
+            settings,
+            &trials,
+            threads,
+            &|r| done.lock().expect("no panic holds the lock").push(r),
+            stop,
+        );
         if !finished {
             return None;
         }
@@ -328,9 +341,15 @@ fn side_columns<T>(prefix: &str, rows: &[T], side: impl Fn(&T) -> Side) -> Vec<C
             name: format!("period_{prefix}"),
             values: Values::U32(rows.iter().map(|r| side(r).period).collect()),
         },
-        strs(&format!("regime_{prefix}"), rows, |r| side(r).regime.to_string()),
-        strs(&format!("class_{prefix}"), rows, |r| side(r).class.to_string()),
-        strs(&format!("status_{prefix}"), rows, |r| side(r).status.to_string()),
+        strs(&format!("regime_{prefix}"), rows, |r| {
+            side(r).regime.to_string()
+        }),
+        strs(&format!("class_{prefix}"), rows, |r| {
+            side(r).class.to_string()
+        }),
+        strs(&format!("status_{prefix}"), rows, |r| {
+            side(r).status.to_string()
+        }),
     ]
 }
 

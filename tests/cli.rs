@@ -31,9 +31,29 @@ fn point_json_has_the_documented_fields() {
     let text = stdout(&["point", "--omega", "0.55", "--json"]);
     let v: serde_json::Value = serde_json::from_str(&text).expect("one JSON object");
     for k in [
-        "omega", "f_p", "a", "form", "ste", "x_mean", "x_rms", "x_std", "x_min", "x_max", "regime",
-        "impacts_per_period", "period", "lyap_1", "lyap_2", "lyap_sum_residual", "class", "status",
-        "steps", "rejected", "k_a1", "phi_k1", "n_p",
+        "omega",
+        "f_p",
+        "a",
+        "form",
+        "ste",
+        "x_mean",
+        "x_rms",
+        "x_std",
+        "x_min",
+        "x_max",
+        "regime",
+        "impacts_per_period",
+        "period",
+        "lyap_1",
+        "lyap_2",
+        "lyap_sum_residual",
+        "class",
+        "status",
+        "steps",
+        "rejected",
+        "k_a1",
+        "phi_k1",
+        "n_p",
     ] {
         assert!(v.get(k).is_some(), "missing `{k}` in {text}");
     }
@@ -46,28 +66,70 @@ fn point_json_has_the_documented_fields() {
 #[test]
 fn point_summary_and_flags() {
     let text = stdout(&[
-        "point", "--omega", "1.9", "--fp", "2", "--transient", "0", "--record", "50",
+        "point",
+        "--omega",
+        "1.9",
+        "--fp",
+        "2",
+        "--transient",
+        "0",
+        "--record",
+        "50",
     ]);
     assert!(text.contains("diverged"), "{text}");
     let text = stdout(&[
-        "point", "--preset", "paper-light", "--omega", "0.85", "--set", "f_p=0.14285714285714285",
-        "--x0", "1.1370967675149", "--v0", "0.3681936443524821", "--transient", "0",
-        "--integrator", "rk4", "--steps-per-period", "512", "--lyapunov", "off",
+        "point",
+        "--preset",
+        "paper-light",
+        "--omega",
+        "0.85",
+        "--set",
+        "f_p=0.14285714285714285",
+        "--x0",
+        "1.1370967675149",
+        "--v0",
+        "0.3681936443524821",
+        "--transient",
+        "0",
+        "--integrator",
+        "rk4",
+        "--steps-per-period",
+        "512",
+        "--lyapunov",
+        "off",
     ]);
     assert!(text.contains("period 3"), "{text}");
-    let json = stdout(&["point", "--omega", "0.6", "--ste", "parabolic", "--form", "absolute", "--json"]);
+    let json = stdout(&[
+        "point",
+        "--omega",
+        "0.6",
+        "--ste",
+        "parabolic",
+        "--form",
+        "absolute",
+        "--json",
+    ]);
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
-    assert_eq!((v["ste"].as_str(), v["form"].as_str()), (Some("parabolic"), Some("absolute")));
+    assert_eq!(
+        (v["ste"].as_str(), v["form"].as_str()),
+        (Some("parabolic"), Some("absolute"))
+    );
 }
 
 fn check_tables(dir: &Path, tables: &[&str], expect: Option<usize>) {
     let mut cmd = Command::new("python3");
-    cmd.arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/check_tables.py")).arg(dir);
+    cmd.arg(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scripts/check_tables.py"
+    ))
+    .arg(dir);
     cmd.arg("--tables").args(tables);
     if let Some(n) = expect {
         cmd.args(["--expect-cases", &n.to_string()]);
     }
-    let out = cmd.output().expect("python3 runs (see the README's set-up)");
+    let out = cmd
+        .output()
+        .expect("python3 runs (see the README's set-up)");
     assert!(
         out.status.success(),
         "check_tables.py failed (did the set-up install scripts/requirements.txt?):\n{}{}",
@@ -81,15 +143,29 @@ fn grid_writes_tables_that_duckdb_and_pandas_read() {
     let dir = fresh("grid");
     let d = dir.to_str().unwrap();
     let text = stdout(&[
-        "grid", "--omega", "0.3:0.9:4", "--fp", "1:2:2", "--record", "64", "--out", d,
+        "grid",
+        "--omega",
+        "0.3:0.9:4",
+        "--fp",
+        "1:2:2",
+        "--record",
+        "64",
+        "--out",
+        d,
     ]);
     assert!(text.contains("8 cases"), "{text}");
     check_tables(&dir, &["cases", "strobe"], Some(8));
     // An existing non-empty directory is refused and left as it was.
     let before = std::fs::read_dir(dir.join("cases")).unwrap().count();
-    let out = gearscan().args(["grid", "--omega", "0.5", "--out", d]).output().unwrap();
+    let out = gearscan()
+        .args(["grid", "--omega", "0.5", "--out", d])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert_eq!(std::fs::read_dir(dir.join("cases")).unwrap().count(), before);
+    assert_eq!(
+        std::fs::read_dir(dir.join("cases")).unwrap().count(),
+        before
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -98,13 +174,30 @@ fn sweep_and_scan_write_jumps_and_windows() {
     let dir = fresh("scan");
     let d = dir.to_str().unwrap();
     let text = stdout(&[
-        "scan", "--omega", "0.7:0.86:17", "--line", "f_p", "--values", "0.161:0.181:2", "--out", d,
+        "scan",
+        "--omega",
+        "0.7:0.86:17",
+        "--line",
+        "f_p",
+        "--values",
+        "0.161:0.181:2",
+        "--out",
+        d,
     ]);
-    assert!(text.contains("jumps:") && text.contains("coexistence windows:"), "{text}");
+    assert!(
+        text.contains("jumps:") && text.contains("coexistence windows:"),
+        "{text}"
+    );
     check_tables(&dir, &["cases", "strobe", "jumps", "windows"], Some(68));
     std::fs::remove_dir_all(&dir).unwrap();
     let text = stdout(&[
-        "sweep", "--preset", "paper-light", "--omega", "0.7:0.86:17", "--refine", "off",
+        "sweep",
+        "--preset",
+        "paper-light",
+        "--omega",
+        "0.7:0.86:17",
+        "--refine",
+        "off",
     ]);
     assert!(text.contains("coexistence windows (1)"), "{text}");
 }
@@ -112,7 +205,16 @@ fn sweep_and_scan_write_jumps_and_windows() {
 #[test]
 fn presets_list_and_print_scenarios_that_run() {
     let list = stdout(&["presets"]);
-    for p in ["default", "paper", "paper-light", "fig4a", "fig4b", "fig5", "fig6", "fig7"] {
+    for p in [
+        "default",
+        "paper",
+        "paper-light",
+        "fig4a",
+        "fig4b",
+        "fig5",
+        "fig6",
+        "fig7",
+    ] {
         assert!(list.contains(p), "{p} missing from {list}");
     }
     let toml = stdout(&["presets", "fig5"]);
@@ -122,7 +224,14 @@ fn presets_list_and_print_scenarios_that_run() {
     // Shrink the preset so the test stays quick, editing it as a user would.
     std::fs::write(&file, toml.replace("0.01:1:199", "0.5:0.6:3")).unwrap();
     let out = dir.join("out");
-    stdout(&["scan", file.to_str().unwrap(), "--refine", "off", "--out", out.to_str().unwrap()]);
+    stdout(&[
+        "scan",
+        file.to_str().unwrap(),
+        "--refine",
+        "off",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     check_tables(&out, &["cases", "jumps", "windows"], Some(12));
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -162,19 +271,61 @@ fn bad_input_is_refused_with_one_line() {
         vec!["grid", "--omega", "0.1:0.5:0", "--out", &out],
         vec!["grid", "--omega", "0.5:0.1:3", "--out", &out],
         vec!["grid", "--omega", "0.1:0.5", "--out", &out],
-        vec!["grid", "--omega", "0.1:0.5:3", "--fp", "1:nan:2", "--out", &out],
-        vec!["grid", "--omega", "0.1:0.5:3000", "--fp", "0:1:3000", "--out", &out],
+        vec![
+            "grid",
+            "--omega",
+            "0.1:0.5:3",
+            "--fp",
+            "1:nan:2",
+            "--out",
+            &out,
+        ],
+        vec![
+            "grid",
+            "--omega",
+            "0.1:0.5:3000",
+            "--fp",
+            "0:1:3000",
+            "--out",
+            &out,
+        ],
         vec!["grid", "--omega", "0.5", "--out", foreign.to_str().unwrap()],
-        vec!["grid", "--omega", "0.5", "--out", file_as_dir.to_str().unwrap()],
-        vec!["grid", "--omega", "0.5", "--out", "/proc/gearscan-unwritable"],
-        vec!["sweep", "--omega", "0.5:0.6:3", "--line", "omega", "--values", "1:2:2"],
+        vec![
+            "grid",
+            "--omega",
+            "0.5",
+            "--out",
+            file_as_dir.to_str().unwrap(),
+        ],
+        vec![
+            "grid",
+            "--omega",
+            "0.5",
+            "--out",
+            "/proc/gearscan-unwritable",
+        ],
+        vec![
+            "sweep",
+            "--omega",
+            "0.5:0.6:3",
+            "--line",
+            "omega",
+            "--values",
+            "1:2:2",
+        ],
         vec!["sweep", "--omega", "0.5:0.6:3", "--direction", "sideways"],
         vec!["scan", &toml("bad1.toml", "this is not toml")],
         vec!["scan", &toml("bad2.toml", "[integration]\nrtoll = 1e-6\n")],
         vec!["scan", &toml("bad3.toml", "form = 3\n")],
-        vec!["scan", &toml("bad4.toml", "[sweep]\nomega = \"0.1:0.5:0\"\n")],
+        vec![
+            "scan",
+            &toml("bad4.toml", "[sweep]\nomega = \"0.1:0.5:0\"\n"),
+        ],
         vec!["scan", &toml("bad5.toml", "params = \"nope\"\n")],
-        vec!["scan", &toml("bad6.toml", "[set]\nomega = nan\n[sweep]\nomega = 0.5\n")],
+        vec![
+            "scan",
+            &toml("bad6.toml", "[set]\nomega = nan\n[sweep]\nomega = 0.5\n"),
+        ],
         vec!["scan", dir.join("missing.toml").to_str().unwrap()],
     ]
     .into_iter()
@@ -186,10 +337,17 @@ fn bad_input_is_refused_with_one_line() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{args:?} should say one line: {err}");
+        assert_eq!(
+            err.trim_end().lines().count(),
+            1,
+            "{args:?} should say one line: {err}"
+        );
     }
     assert!(!Path::new(&out).exists(), "nothing written");
-    assert_eq!(std::fs::read_to_string(foreign.join("notes.txt")).unwrap(), "mine");
+    assert_eq!(
+        std::fs::read_to_string(foreign.join("notes.txt")).unwrap(),
+        "mine"
+    );
     assert_eq!(std::fs::read_dir(&foreign).unwrap().count(), 1);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -34,7 +34,13 @@ fn scan(dir: &Path, out: &str, extra: &[&str]) -> Command {
     let mut c = Command::new(BIN);
     c.arg("scan")
         .arg(dir.join("scan.toml"))
-        .args(["--out", dir.join(out).to_str().unwrap(), "--threads", "1", "--quiet"])
+        .args([
+            "--out",
+            dir.join(out).to_str().unwrap(),
+            "--threads",
+            "1",
+            "--quiet",
+        ])
         .args(extra)
         .stdout(Stdio::null())
         .stderr(Stdio::piped());
@@ -48,10 +54,16 @@ fn run_ok(mut c: Command) {
 
 /// Chunks the manifests of `out` list.
 fn finished(out: &Path) -> usize {
-    let Ok(entries) = std::fs::read_dir(out) else { return 0 };
+    let Ok(entries) = std::fs::read_dir(out) else {
+        return 0;
+    };
     entries
         .flatten()
-        .filter(|e| e.file_name().to_string_lossy().starts_with("manifest-shard-"))
+        .filter(|e| {
+            e.file_name()
+                .to_string_lossy()
+                .starts_with("manifest-shard-")
+        })
         .filter_map(|e| std::fs::read_to_string(e.path()).ok())
         .filter_map(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
         .map(|v| v["finished"].as_array().map_or(0, |a| a.len()))
@@ -61,7 +73,10 @@ fn finished(out: &Path) -> usize {
 fn wait_for_chunks(child: &mut Child, out: &Path, k: usize) {
     let t = Instant::now();
     while finished(out) < k {
-        assert!(child.try_wait().unwrap().is_none(), "finished before {k} chunks");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "finished before {k} chunks"
+        );
         assert!(t.elapsed() < Duration::from_secs(120), "no progress");
         std::thread::sleep(Duration::from_millis(1));
     }
@@ -69,7 +84,10 @@ fn wait_for_chunks(child: &mut Child, out: &Path, k: usize) {
 
 fn same_tables(a: &Path, b: &Path) {
     let o = Command::new("python3")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/compare_tables.py"))
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scripts/compare_tables.py"
+        ))
         .args([a, b])
         .output()
         .expect("python3 (see the README's set-up)");
@@ -85,7 +103,10 @@ fn same_tables(a: &Path, b: &Path) {
 /// a table folder is whole (readable).
 fn consistent(out: &Path) {
     let o = Command::new("python3")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/check_tables.py"))
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scripts/check_tables.py"
+        ))
         .arg(out)
         .args(["--tables", "cases", "strobe", "jumps", "windows"])
         .output()
@@ -103,7 +124,11 @@ fn kill_9_at_several_points_then_resume_gives_the_same_tables() {
         wait_for_chunks(&mut child, &d.join(&out), k);
         child.kill().unwrap(); // SIGKILL
         child.wait().unwrap();
-        let status = Command::new(BIN).arg("status").arg(d.join(&out)).output().unwrap();
+        let status = Command::new(BIN)
+            .arg("status")
+            .arg(d.join(&out))
+            .output()
+            .unwrap();
         assert!(status.status.success());
         run_ok(scan(&d, &out, &["--resume"]));
         consistent(&d.join(&out));
@@ -118,12 +143,18 @@ fn ctrl_c_stops_cleanly_and_says_how_to_resume() {
     run_ok(scan(&d, "whole", &[]));
     let mut child = scan(&d, "int", &[]).spawn().unwrap();
     wait_for_chunks(&mut child, &d.join("int"), 1);
-    let ok = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let ok = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
     assert!(ok.success());
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(130), "{err}");
-    assert!(err.contains("resume with") && err.contains("--resume"), "{err}");
+    assert!(
+        err.contains("resume with") && err.contains("--resume"),
+        "{err}"
+    );
     let left = finished(&d.join("int"));
     assert!((1..24).contains(&left), "{left} chunks kept");
     consistent(&d.join("int"));
@@ -141,15 +172,26 @@ fn shards_into_one_directory_give_the_tables_of_one_run() {
     let d = workdir("shards");
     run_ok(scan(&d, "whole", &[]));
     let children: Vec<Child> = (0..3)
-        .map(|i| scan(&d, "sharded", &["--shard", &format!("{i}/3")]).spawn().unwrap())
+        .map(|i| {
+            scan(&d, "sharded", &["--shard", &format!("{i}/3")])
+                .spawn()
+                .unwrap()
+        })
         .collect();
     for c in children {
         let o = c.wait_with_output().unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    let st = Command::new(BIN).arg("status").arg(d.join("sharded")).output().unwrap();
+    let st = Command::new(BIN)
+        .arg("status")
+        .arg(d.join("sharded"))
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&st.stdout);
-    assert!(text.contains("24 of 24 chunks") && text.contains("complete"), "{text}");
+    assert!(
+        text.contains("24 of 24 chunks") && text.contains("complete"),
+        "{text}"
+    );
     same_tables(&d.join("whole"), &d.join("sharded"));
     // A different scenario is refused in that directory.
     let o = Command::new(BIN)
@@ -168,7 +210,10 @@ fn slurm_array_script_runs_shards() {
     run_ok(scan(&d, "whole", &[]));
     for task in 0..4 {
         let o = Command::new("bash")
-            .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/slurm_scan.sh"))
+            .arg(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/scripts/slurm_scan.sh"
+            ))
             .arg(d.join("scan.toml"))
             .arg(d.join("slurm"))
             .env("SLURM_ARRAY_TASK_ID", task.to_string())
@@ -177,11 +222,18 @@ fn slurm_array_script_runs_shards() {
             .env("GEARSCAN_THREADS", "1")
             .output()
             .unwrap();
-        assert!(o.status.success(), "task {task}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "task {task}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
     }
     // Re-running a task resumes it: nothing left to do, nothing changed.
     let again = Command::new("bash")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scripts/slurm_scan.sh"))
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/scripts/slurm_scan.sh"
+        ))
         .arg(d.join("scan.toml"))
         .arg(d.join("slurm"))
         .env("SLURM_ARRAY_TASK_ID", "2")

@@ -30,7 +30,9 @@ fn harmonic_balance_window(p: DuffingParams) -> (f64, f64) {
             - 4.0 * a * c.powi(3)
             - 27.0 * a * a * d * d
     };
-    let ws: Vec<f64> = (0..=200_000).map(|i| 0.5 + 2.5 * i as f64 / 200_000.0).collect();
+    let ws: Vec<f64> = (0..=200_000)
+        .map(|i| 0.5 + 2.5 * i as f64 / 200_000.0)
+        .collect();
     let edges: Vec<f64> = ws
         .windows(2)
         .filter(|w| disc(w[0]).signum() != disc(w[1]).signum())
@@ -56,28 +58,59 @@ fn duffing_line(id: u64, p: DuffingParams, lo: f64, hi: f64, n: usize) -> Line<D
 
 fn duffing_sweep(n: usize) -> SweepResult<DuffingParams> {
     let line = duffing_line(0, DUFFING, 0.9, 1.5, n);
-    sweep::run(&Duffing, &Settings::default(), &[line], Direction::Both, Some(1e-4), 0)
+    sweep::run(
+        &Duffing,
+        &Settings::default(),
+        &[line],
+        Direction::Both,
+        Some(1e-4),
+        0,
+    )
 }
 
 #[test]
 fn duffing_hysteresis_matches_harmonic_balance() {
     let (lo, hi) = harmonic_balance_window(DUFFING);
     let r = duffing_sweep(121);
-    let amp: Vec<_> = r.jumps.iter().filter(|j| j.changed.contains("amplitude")).collect();
+    let amp: Vec<_> = r
+        .jumps
+        .iter()
+        .filter(|j| j.changed.contains("amplitude"))
+        .collect();
     assert_eq!(amp.len(), 2, "{:#?}", r.jumps);
-    let up = amp.iter().find(|j| j.direction == "up").expect("an up-sweep jump");
-    let down = amp.iter().find(|j| j.direction == "down").expect("a down-sweep jump");
+    let up = amp
+        .iter()
+        .find(|j| j.direction == "up")
+        .expect("an up-sweep jump");
+    let down = amp
+        .iter()
+        .find(|j| j.direction == "down")
+        .expect("a down-sweep jump");
     // The up-sweep falls off the resonant branch at the upper saddle-node,
     // the down-sweep jumps onto it at the lower one (first-harmonic balance
     // is accurate to about 1 % at this amplitude).
     assert!(up.after.x_rms < up.before.x_rms && down.after.x_rms > down.before.x_rms);
-    assert!((up.omega_jump - hi).abs() < 0.02 * hi, "up {} vs {hi}", up.omega_jump);
-    assert!((down.omega_jump - lo).abs() < 0.02 * lo, "down {} vs {lo}", down.omega_jump);
+    assert!(
+        (up.omega_jump - hi).abs() < 0.02 * hi,
+        "up {} vs {hi}",
+        up.omega_jump
+    );
+    assert!(
+        (down.omega_jump - lo).abs() < 0.02 * lo,
+        "down {} vs {lo}",
+        down.omega_jump
+    );
     assert!(up.omega_width <= 1e-4 && down.omega_width <= 1e-4);
     assert_eq!(r.windows.len(), 1, "{:#?}", r.windows);
     let w = &r.windows[0];
-    assert!((w.omega_lo - lo).abs() < 0.02 && (w.omega_hi - hi).abs() < 0.02, "{w:?} vs ({lo}, {hi})");
-    assert!(w.up.x_rms > 2.0 * w.down.x_rms, "the up-sweep holds the resonant branch");
+    assert!(
+        (w.omega_lo - lo).abs() < 0.02 && (w.omega_hi - hi).abs() < 0.02,
+        "{w:?} vs ({lo}, {hi})"
+    );
+    assert!(
+        w.up.x_rms > 2.0 * w.down.x_rms,
+        "the up-sweep holds the resonant branch"
+    );
 }
 
 #[test]
@@ -87,15 +120,22 @@ fn jump_table_is_stable_when_the_step_is_halved() {
     assert_eq!(coarse.jumps.len(), fine.jumps.len());
     for (c, f) in coarse.jumps.iter().zip(&fine.jumps) {
         assert_eq!((c.direction, &c.changed), (f.direction, &f.changed));
-        assert!((c.omega_jump - f.omega_jump).abs() < 1e-3, "{} vs {}", c.omega_jump, f.omega_jump);
+        assert!(
+            (c.omega_jump - f.omega_jump).abs() < 1e-3,
+            "{} vs {}",
+            c.omega_jump,
+            f.omega_jump
+        );
     }
 }
 
 fn bits<P>(r: &CaseRecord<P>) -> Vec<u64> {
-    let mut v: Vec<u64> = [r.x_mean, r.x_rms, r.x_std, r.x_min, r.x_max, r.lyap_1, r.lyap_2, r.x_end, r.v_end]
-        .iter()
-        .map(|x| x.to_bits())
-        .collect();
+    let mut v: Vec<u64> = [
+        r.x_mean, r.x_rms, r.x_std, r.x_min, r.x_max, r.lyap_1, r.lyap_2, r.x_end, r.v_end,
+    ]
+    .iter()
+    .map(|x| x.to_bits())
+    .collect();
     v.extend([r.period as u64, r.steps, r.rejected, r.index as u64]);
     v.extend(r.strobe.iter().flat_map(|s| [s.0.to_bits(), s.1.to_bits()]));
     v
@@ -106,13 +146,35 @@ fn lanes_holding_chains_give_the_rows_of_each_chain_alone() {
     let lines: Vec<_> = [0.3, 0.4, 0.5]
         .iter()
         .enumerate()
-        .map(|(i, &g)| duffing_line(i as u64, DuffingParams { gamma: g, ..DUFFING }, 1.0, 1.4, 9))
+        .map(|(i, &g)| {
+            duffing_line(
+                i as u64,
+                DuffingParams {
+                    gamma: g,
+                    ..DUFFING
+                },
+                1.0,
+                1.4,
+                9,
+            )
+        })
         .collect();
     let s = Settings::default();
     let together = sweep::run(&Duffing, &s, &lines, Direction::Both, None, 2);
     for l in &lines {
-        let alone = sweep::run(&Duffing, &s, std::slice::from_ref(l), Direction::Both, None, 1);
-        let mine: Vec<_> = together.records.iter().filter(|r| r.chain / 2 == l.id).collect();
+        let alone = sweep::run(
+            &Duffing,
+            &s,
+            std::slice::from_ref(l),
+            Direction::Both,
+            None,
+            1,
+        );
+        let mine: Vec<_> = together
+            .records
+            .iter()
+            .filter(|r| r.chain / 2 == l.id)
+            .collect();
         assert_eq!(mine.len(), alone.records.len());
         for (a, b) in mine.iter().zip(&alone.records) {
             assert_eq!(bits(a), bits(b), "line {} index {}", l.id, a.index);
@@ -154,26 +216,46 @@ fn reference(file: &str) -> Vec<RefRow> {
 /// bifurcations, as the reference's README asks.
 fn check_reference(file: &str, f_p: f64) {
     let rows = reference(file);
-    let p = Params { f_p, ..Params::paper() };
+    let p = Params {
+        f_p,
+        ..Params::paper()
+    };
     let gear = Gear::new(Form::Relative, Ste::Sine, [&p]);
     let line = Line {
         id: 0,
         value: f_p,
-        points: (0..199).map(|i| Params { omega: 0.01 + 0.005 * i as f64, ..p.clone() }).collect(),
+        points: (0..199)
+            .map(|i| Params {
+                omega: 0.01 + 0.005 * i as f64,
+                ..p.clone()
+            })
+            .collect(),
         start: None,
     };
-    let r = sweep::run(&gear, &Settings::default(), &[line], Direction::Both, None, 0);
+    let r = sweep::run(
+        &gear,
+        &Settings::default(),
+        &[line],
+        Direction::Both,
+        None,
+        0,
+    );
     let mut compared = 0;
     for dir in ["up", "down"] {
         let refs: Vec<&RefRow> = rows.iter().filter(|r| r.direction == dir).collect();
-        let got: Vec<_> = r.records.iter().filter(|c| sweep::direction_of(c.chain) == dir).collect();
+        let got: Vec<_> = r
+            .records
+            .iter()
+            .filter(|c| sweep::direction_of(c.chain) == dir)
+            .collect();
         assert_eq!(refs.len(), got.len());
         let sig = |r: &RefRow| (r.regime.clone(), r.period, r.class.clone());
         for (k, (want, have)) in refs.iter().zip(&got).enumerate() {
             assert!((want.omega - have.params.omega).abs() < 1e-9);
             // Within ±0.01 of a bifurcation (a change of the reference's
             // signature) an independent implementation may differ.
-            let near = (k.saturating_sub(2)..(k + 3).min(refs.len())).any(|j| sig(refs[j]) != sig(want));
+            let near =
+                (k.saturating_sub(2)..(k + 3).min(refs.len())).any(|j| sig(refs[j]) != sig(want));
             if near {
                 continue;
             }
@@ -183,7 +265,12 @@ fn check_reference(file: &str, f_p: f64) {
             assert_eq!(have.period, want.period, "{ctx}");
             assert_eq!(have.class.as_str(), want.class, "{ctx}");
             let tol = if want.class == "periodic" { 1e-4 } else { 0.05 };
-            assert!((have.x_rms - want.x_rms).abs() <= tol * want.x_rms, "{ctx}: {} vs {}", have.x_rms, want.x_rms);
+            assert!(
+                (have.x_rms - want.x_rms).abs() <= tol * want.x_rms,
+                "{ctx}: {} vs {}",
+                have.x_rms,
+                want.x_rms
+            );
         }
     }
     assert!(compared > 300, "{compared} points compared");

@@ -11,7 +11,10 @@
 /// Direct comparison of samples n apart, the stroboscopic analogue of
 /// checking a Poincaré map's fixed points of order n.
 pub fn detect_period(samples: &[(f64, f64)], n_max: usize, rtol: f64) -> u32 {
-    if samples.iter().any(|(x, v)| !x.is_finite() || !v.is_finite()) {
+    if samples
+        .iter()
+        .any(|(x, v)| !x.is_finite() || !v.is_finite())
+    {
         return 0;
     }
     let scale = samples
@@ -44,7 +47,11 @@ mod tests {
     #[test]
     fn finds_periods_of_synthetic_sequences() {
         for n in [1, 2, 3, 4, 8, 16, 32] {
-            assert_eq!(detect_period(&seq(n, 100), 32, 1e-6), n as u32, "period {n}");
+            assert_eq!(
+                detect_period(&seq(n, 100), 32, 1e-6),
+                n as u32,
+                "period {n}"
+            );
         }
         // Period 33 is beyond n_max.
         assert_eq!(detect_period(&seq(33, 100), 32, 1e-6), 0);
