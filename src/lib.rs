@@ -8,9 +8,14 @@
 //! integrated with the solution, extremes located on the dense output, impact
 //! regime, strobe samples, period, Lyapunov exponents and a class.
 //!
-//! Data flow: [`scenario::Scenario`] (validated input) → [`plan`] (chains of
-//! cases) → [`run`] (lane batches over rayon) → [`record::CaseRecord`] rows →
-//! [`output`] (Parquet).
+//! Data flow: [`scenario::Scenario`] (validated input: flags, a preset or a
+//! TOML file, [`scenario_file`]) → [`plan`] (chains of cases, cut into
+//! chunks) → [`run`] (lane batches over rayon) → [`record::CaseRecord`] rows
+//! → analysis ([`sweep`]: jumps refined by bisection and coexistence windows;
+//! [`basin`]: attractor labels) → [`output`] (Parquet). [`scan`] runs a
+//! scenario's chunks into a directory that [`manifest`] keeps resumable and
+//! shardable; [`trace`] gives one case's dense time series and [`plot`]
+//! draws any result directory.
 //!
 //! ```
 //! use gearscan::model::{Form, Gear, Params, Ste};
