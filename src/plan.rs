@@ -8,33 +8,13 @@ use crate::model::Params;
 use crate::run::Chain;
 use crate::scenario::Scenario;
 
-/// The cases of a grid scenario, in case-id order.
-pub fn grid_cases(s: &Scenario) -> Vec<Params> {
-    let mut cases = vec![s.params.clone()];
-    for axis in &s.axes {
-        let values = axis.range.values();
-        cases = cases
-            .iter()
-            .flat_map(|p| {
-                values.iter().map(move |&v| {
-                    let mut q = p.clone();
-                    q.set(&axis.name, v).expect("axes are validated");
-                    q
-                })
-            })
-            .collect();
-    }
-    cases
-}
-
 /// Grid case number `i` (row-major, first axis slowest), without building
 /// the others.
 pub fn grid_case(s: &Scenario, mut i: usize) -> Params {
     let mut p = s.params.clone();
     for axis in s.axes.iter().rev() {
         let n = axis.range.count;
-        let values = axis.range.values();
-        p.set(&axis.name, values[i % n])
+        p.set(&axis.name, axis.range.value(i % n))
             .expect("axes are validated");
         i /= n;
     }

@@ -92,19 +92,18 @@ impl Range {
 
     /// The points, evenly spaced, both ends exact.
     pub fn values(&self) -> Vec<f64> {
+        (0..self.count).map(|i| self.value(i)).collect()
+    }
+
+    /// Point `i` of [`Range::values`], without building the others.
+    pub fn value(&self, i: usize) -> f64 {
         if self.count == 1 {
-            return vec![self.start];
+            self.start
+        } else if i + 1 == self.count {
+            self.stop
+        } else {
+            self.start + (self.stop - self.start) / (self.count - 1) as f64 * i as f64
         }
-        let step = (self.stop - self.start) / (self.count - 1) as f64;
-        (0..self.count)
-            .map(|i| {
-                if i + 1 == self.count {
-                    self.stop
-                } else {
-                    self.start + step * i as f64
-                }
-            })
-            .collect()
     }
 }
 
