@@ -9,11 +9,11 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use gearscan::integrator::dp5_step;
+use gearscan::engine::batch::{Chain, Periods, Settings, collect};
+use gearscan::engine::oscillator::Oscillator;
+use gearscan::engine::tableau::dp5_step;
 use gearscan::lanes::{Real, Wide, Wide4};
-use gearscan::model::{Form, Gear, GearLanes, Params, Ste};
-use gearscan::oscillator::Oscillator;
-use gearscan::run::{Chain, Periods, Settings, collect};
+use gearscan::models::gear::{Form, Gear, GearLanes, Params, Ste};
 
 /// The integrated state of `run.rs` with Lyapunov exponents on:
 /// `[y, y′, δy₁, δy₁′, δy₂, δy₂′, Q₁, Q₂]`.

@@ -43,12 +43,12 @@ use std::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Sub
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 use std::time::Instant;
 
-use gearscan::integrator::{dp5_step, error_norm, next_step};
+use gearscan::engine::batch::{Chain, Periods, Settings, collect};
+use gearscan::engine::oscillator::{Eval, Oscillator};
+use gearscan::engine::recorder::{Jet, Recorder};
+use gearscan::engine::tableau::{dp5_step, error_norm, next_step};
 use gearscan::lanes::{Mask, Real, Wide4, Wide8};
-use gearscan::model::{Form, Gear, GearLanes, Params, Ste};
-use gearscan::observe::{Jet, Recorder};
-use gearscan::oscillator::{Eval, Oscillator};
-use gearscan::run::{Chain, Periods, Settings, collect};
+use gearscan::models::gear::{Form, Gear, GearLanes, Params, Ste};
 
 /// The integrated state of `run.rs` with Lyapunov exponents on:
 /// `[y, y′, δy₁, δy₁′, δy₂, δy₂′, Q₁, Q₂]`.

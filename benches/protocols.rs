@@ -13,9 +13,10 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use gearscan::flow::protocol;
-use gearscan::flow::{Case, Flow, Method, Pendulum, PendulumParams, integrate};
+use gearscan::engine::flow::{Case, Flow, Method, integrate};
 use gearscan::lanes::{Real, Wide, Wide4, Wide8};
+use gearscan::models::pendulum::{Pendulum, PendulumParams};
+use gearscan::models::protocols as protocol;
 
 /// Lanes of `R` on `threads` threads, one benchmark.
 #[allow(clippy::too_many_arguments)]

@@ -8,10 +8,10 @@
 //! smoke run of the same code (two ω, three tolerances, few periods);
 //! `GEARSCAN_WP_DETAIL=1e-9` also prints each case's errors at that tolerance.
 
+use gearscan::engine::batch::{Chain, Method, Periods, Settings, collect};
+use gearscan::engine::record::{CaseRecord, Status};
 use gearscan::lanes::Wide;
-use gearscan::model::{Form, Gear, Params, Ste};
-use gearscan::record::{CaseRecord, Status};
-use gearscan::run::{Chain, Method, Periods, Settings, collect};
+use gearscan::models::gear::{Form, Gear, Params, Ste};
 
 type Record = CaseRecord<Params>;
 

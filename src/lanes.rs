@@ -174,6 +174,64 @@ impl Real for f64 {
     }
 }
 
+/// `x` reduced by a whole number of turns to [−π, π], for any finite `x`
+/// below 2⁵¹ in size: Cody–Waite reduction by 2π without division or
+/// branches, the same arithmetic in every lane type. Angles that grow
+/// without bound (a rotating pendulum) go through this before
+/// [`Real::sin_cos`].
+#[inline(always)]
+pub fn reduce_angle<R: Real>(x: R) -> R {
+    use std::f64::consts::TAU;
+    // 1.5·2⁵²: adding and subtracting it rounds to the nearest integer.
+    const ROUND: f64 = 6_755_399_441_055_744.0;
+    // 2π − TAU, the part the f64 constant cannot hold.
+    const TAU_LO: f64 = 2.449_293_598_294_706_4e-16;
+    let n = (x * R::splat(1.0 / TAU) + R::splat(ROUND)) - R::splat(ROUND);
+    let r = (-n).mul_add(R::splat(TAU), x);
+    (-n).mul_add(R::splat(TAU_LO), r)
+}
+
+/// `sin x` for any finite `x` below 2⁵¹ in size, without division or
+/// branches: Cody–Waite reduction by 2π to [−π, π], the fold
+/// sin r = sin(±π − r) to [−π/2, π/2], then the odd Taylor polynomial to
+/// x²³ (truncation below 1e-20). The same arithmetic in every lane type, so
+/// the scalar path agrees with the vectors bitwise; within 2 ulp of `std`'s
+/// `sin` on the reduced argument.
+#[inline(always)]
+pub fn sin_any<R: Real>(x: R) -> R {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    // π − PI, the part the f64 constant cannot hold.
+    const PI_LO: f64 = 1.224_646_799_147_353_2e-16;
+    // (−1)ᵏ/(2k + 1)! for k = 11 down to 1.
+    const C: [f64; 11] = [
+        -3.868170170630684e-23,
+        1.9572941063391263e-20,
+        -8.22063524662433e-18,
+        2.8114572543455206e-15,
+        -7.647163731819816e-13,
+        1.6059043836821613e-10,
+        -2.505210838544172e-08,
+        2.7557319223985893e-06,
+        -0.0001984126984126984,
+        0.008333333333333333,
+        -0.16666666666666666,
+    ];
+    let r = reduce_angle(x);
+    let hi = (R::splat(PI) - r) + R::splat(PI_LO);
+    let lo = (R::splat(-PI) - r) - R::splat(PI_LO);
+    let r = R::select(
+        r.gt(R::splat(FRAC_PI_2)),
+        hi,
+        R::select(r.lt(R::splat(-FRAC_PI_2)), lo, r),
+    );
+    let r2 = r * r;
+    let mut p = R::splat(C[0]);
+    for &c in &C[1..] {
+        p = p.mul_add(r2, R::splat(c));
+    }
+    (p * r2).mul_add(r, r)
+}
+
 macro_rules! wide_real {
     ($t:ident, $n:expr) => {
         impl Mask for wide::$t {

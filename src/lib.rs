@@ -18,8 +18,8 @@
 //! draws any result directory.
 //!
 //! ```
-//! use gearscan::model::{Form, Gear, Params, Ste};
-//! use gearscan::run::{collect, Chain, Settings};
+//! use gearscan::models::gear::{Form, Gear, Params, Ste};
+//! use gearscan::engine::batch::{collect, Chain, Settings};
 //!
 //! let p = Params { omega: 0.55, ..Params::paper() };
 //! let model = Gear::new(Form::Relative, Ste::Sine, [&p]);
@@ -30,28 +30,12 @@
 //! ```
 #![forbid(unsafe_code)]
 
-pub mod basin;
-pub mod crossing;
-pub mod detect;
+pub mod analysis;
+pub mod engine;
 pub mod error;
-pub mod flow;
-pub mod integrator;
-pub mod job;
+pub mod io;
+pub mod jobs;
 pub mod lanes;
-pub mod manifest;
-pub mod model;
 pub mod models;
-pub mod observe;
-pub mod oscillator;
-pub mod output;
 pub mod plan;
 pub mod plot;
-pub mod record;
-pub mod run;
-pub mod scan;
-pub mod scenario;
-pub mod scenario_file;
-pub mod starts;
-pub mod sweep;
-pub mod trace;
-pub mod zoo;

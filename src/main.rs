@@ -1,19 +1,17 @@
 //! The `gearscan` command: parse → validate → plan → run → write → report.
 
 mod cli;
-mod ensemble;
-mod progress;
-mod report;
 
 use std::path::Path;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Context;
-use gearscan::scenario::Scenario;
+use gearscan::plan::scenario::Scenario;
 
 use clap::Parser;
-use cli::{Cli, Command};
+use cli::args::{self as flags, Cli, Command};
+use cli::{ensemble, progress, report};
 
 fn main() -> ExitCode {
     match run() {
@@ -36,7 +34,7 @@ fn run() -> anyhow::Result<()> {
                     why: "gear parameters; set the model's own with --set NAME=VALUE".into(),
                 });
             }
-            gearscan::models::with_model(a.case.zoo()?.expect("a zoo model"), |m| {
+            gearscan::jobs::zoo::with_model(a.case.zoo()?.expect("a zoo model"), |m| {
                 let (params, r) = m.point(&job)?;
                 Ok((m.name(), params, r))
             })
@@ -46,9 +44,10 @@ fn run() -> anyhow::Result<()> {
         Command::Grid(a) if a.case.zoo()?.is_some() => {
             let job = a.zoo_job()?;
             let out = a.out.clone().unwrap_or_else(|| report::default_out("grid"));
-            let summary = gearscan::models::with_model(a.case.zoo()?.expect("a zoo model"), |m| {
-                m.grid(&job, &out)
-            })?;
+            let summary =
+                gearscan::jobs::zoo::with_model(a.case.zoo()?.expect("a zoo model"), |m| {
+                    m.grid(&job, &out)
+                })?;
             report::summary("grid", &summary, &out);
             Ok(())
         }
@@ -56,7 +55,7 @@ fn run() -> anyhow::Result<()> {
             let job = a.case.zoo_job(&[])?;
             let spec = a.zoo_spec()?;
             let (r, summary) =
-                gearscan::models::with_model(a.case.zoo()?.expect("a zoo model"), |m| {
+                gearscan::jobs::zoo::with_model(a.case.zoo()?.expect("a zoo model"), |m| {
                     m.sweep(&job, &spec, a.out.as_deref())
                 })?;
             let param = spec.line.as_ref().map_or("", |l| l.0.as_str());
@@ -72,7 +71,7 @@ fn run() -> anyhow::Result<()> {
         }
         Command::Point(a) => {
             let s = a.scenario()?;
-            let r = gearscan::job::point(&s);
+            let r = gearscan::jobs::point(&s);
             report::point(&s, &r, a.json)
         }
         Command::Grid(a) => {
@@ -85,7 +84,7 @@ fn run() -> anyhow::Result<()> {
             match &a.out {
                 Some(out) => write_run("sweep", &s, out, a.case.threads, &a.run),
                 None => {
-                    let (result, summary) = gearscan::job::sweep(&s, a.case.threads);
+                    let (result, summary) = gearscan::jobs::sweep(&s, a.case.threads);
                     report::sweep(
                         report::line_param(&s),
                         &result.jumps,
@@ -114,7 +113,7 @@ fn run() -> anyhow::Result<()> {
                 .clone()
                 .unwrap_or_else(|| report::default_out("basin"));
             report::basin_start(&spec, &out);
-            let result = gearscan::basin::job(&s, &spec, &out, a.case.threads)?;
+            let result = gearscan::jobs::basin::job(&s, &spec, &out, a.case.threads)?;
             report::basin(&result, &out);
             Ok(())
         }
@@ -125,9 +124,9 @@ fn run() -> anyhow::Result<()> {
                 .out
                 .clone()
                 .unwrap_or_else(|| report::default_out("bifurcation"));
-            gearscan::output::prepare_output_dir(&out)?;
-            let (r, summary) = gearscan::job::sweep(&s, a.case.threads);
-            let files = gearscan::job::write_sweep_part(&out, "part-00000", &s, &r)?;
+            gearscan::io::parquet::prepare_output_dir(&out)?;
+            let (r, summary) = gearscan::jobs::sweep(&s, a.case.threads);
+            let files = gearscan::jobs::write_sweep_part(&out, "part-00000", &s, &r)?;
             report::bifurcation(&r, &summary, &files);
             Ok(())
         }
@@ -138,7 +137,7 @@ fn run() -> anyhow::Result<()> {
                 .out
                 .clone()
                 .unwrap_or_else(|| report::default_out("trace"));
-            let result = gearscan::trace::job(&s, window, &out)?;
+            let result = gearscan::jobs::trace::job(&s, window, &out)?;
             report::trace(&result, &out);
             Ok(())
         }
@@ -160,7 +159,7 @@ fn write_run(
     s: &Scenario,
     out: &Path,
     threads: usize,
-    flags: &cli::RunFlags,
+    flags: &flags::RunFlags,
 ) -> anyhow::Result<()> {
     let shard = flags.shard()?;
     if flags.dry_run {
@@ -175,14 +174,14 @@ fn write_run(
     .context("installing the signal handler")?;
     let title = format!("{what} `{}` → {}", s.name, out.display());
     let progress = progress::Progress::new(flags.quiet, title);
-    let o = gearscan::scan::Options {
+    let o = gearscan::jobs::scan::Options {
         threads,
         resume: flags.resume,
         shard,
         stop: &STOP,
         progress: &|e| progress.report(e),
     };
-    let outcome = gearscan::scan::run(s, out, &o)?;
+    let outcome = gearscan::jobs::scan::run(s, out, &o)?;
     progress.finish();
     report::outcome(what, s, &outcome, out, shard);
     if outcome.interrupted {

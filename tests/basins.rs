@@ -5,12 +5,13 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use assert_cmd::cargo::cargo_bin_cmd;
-use gearscan::basin::{self, Basin, IcGrid, Options};
-use gearscan::model::{Form, Gear, Params, Ste};
-use gearscan::run::{Periods, Settings};
-use gearscan::scenario::{Range, Scenario};
-use gearscan::trace::{self, Window};
-use gearscan::zoo::{Duffing, DuffingParams};
+use gearscan::analysis::basin::{self, Basin, IcGrid, Options};
+use gearscan::engine::batch::{Periods, Settings};
+use gearscan::jobs::trace::Window;
+use gearscan::models::duffing::{Duffing, DuffingParams};
+use gearscan::models::gear::{Form, Gear, Params, Ste};
+use gearscan::plan::range::Range;
+use gearscan::plan::scenario::Scenario;
 
 /// The hardening Duffing oscillator with a hysteresis window
 /// ω ∈ (1.171, 1.263) by harmonic balance.
@@ -217,7 +218,7 @@ fn continuation_keeps_the_label_of_each_branch() {
 }
 
 fn scenario(preset: &str, omega: f64) -> Scenario {
-    let mut s = gearscan::scenario_file::preset(preset).unwrap();
+    let mut s = gearscan::io::scenario_file::preset(preset).unwrap();
     s.sweep = None;
     s.params.omega = omega;
     s
@@ -234,9 +235,9 @@ fn fresh(name: &str) -> PathBuf {
 /// integrator's strobe sample at that time.
 fn assert_trace_hits_strobe(s: &Scenario, window: Window, name: &str) {
     let dir = fresh(name);
-    let r = trace::job(s, window, &dir).unwrap();
-    assert_eq!(r.case.status, gearscan::record::Status::Ok);
-    assert_eq!(r.trace.status, gearscan::record::Status::Ok);
+    let r = gearscan::jobs::trace::job(s, window, &dir).unwrap();
+    assert_eq!(r.case.status, gearscan::engine::record::Status::Ok);
+    assert_eq!(r.trace.status, gearscan::engine::record::Status::Ok);
     let n = window.periods() as usize * window.per_period as usize + 1;
     assert_eq!(r.trace.points.len(), n);
     let mut hits = 0;
@@ -303,7 +304,7 @@ fn trace_columns_are_consistent() {
         end: 3,
         per_period: 8,
     };
-    let r = trace::job(&s, w, &dir).unwrap();
+    let r = gearscan::jobs::trace::job(&s, w, &dir).unwrap();
     let g = Gear::new(s.form, s.ste, [&s.params]);
     let t_per = 2.0 * std::f64::consts::PI / s.params.omega;
     for (i, q) in r.trace.points.iter().enumerate() {
@@ -518,11 +519,11 @@ fn diverging_starts_are_unsettled_and_nothing_aborts() {
     let mut s = scenario("paper", 2.0);
     s.settings.transient = Periods::Fixed(20);
     s.settings.record = Periods::Fixed(8);
-    let mut spec = basin::Spec::new(Range::single(2.0));
+    let mut spec = gearscan::jobs::basin::Spec::new(Range::single(2.0));
     spec.x0 = Some(Range::parse("x0", "-3:3:4").unwrap());
     spec.rounds = 2;
     let dir = fresh("diverging");
-    let r = basin::job(&s, &spec, &dir, 0).unwrap();
+    let r = gearscan::jobs::basin::job(&s, &spec, &dir, 0).unwrap();
     // The v0 axis fell back to [−4, 4] (no response to size it by).
     assert_eq!(
         (r.grid.v0.start, r.grid.v0.stop, r.grid.v0.count),
@@ -535,7 +536,9 @@ fn diverging_starts_are_unsettled_and_nothing_aborts() {
     // Growing cases either diverge or, still bounded after two rounds, look
     // chaotic until their observation diverges and drops the label.
     assert!(
-        b.outcomes.iter().all(|o| o.label == basin::UNSETTLED),
+        b.outcomes
+            .iter()
+            .all(|o| o.label == gearscan::analysis::labels::UNSETTLED),
         "{:?}",
         b.outcomes
     );

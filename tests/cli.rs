@@ -261,31 +261,31 @@ fn starts_count_attractors_in_scans_and_grids() {
         &["cases", "strobe", "jumps", "windows", "starts"],
         Some(48),
     );
-    let cases = gearscan::output::read_table(&dir, "cases").unwrap();
-    let col = |t: &[gearscan::output::Column], n: &str| {
+    let cases = gearscan::io::parquet::read_table(&dir, "cases").unwrap();
+    let col = |t: &[gearscan::io::table::Column], n: &str| {
         t.iter()
             .find(|c| c.name == n)
             .unwrap_or_else(|| panic!("column {n}"))
             .values
             .clone()
     };
-    let gearscan::output::Values::U32(attractors) = col(&cases, "attractors") else {
+    let gearscan::io::table::Values::U32(attractors) = col(&cases, "attractors") else {
         panic!("attractors is u32")
     };
     assert!(
         attractors.iter().filter(|&&a| a >= 2).count() >= 24,
         "inside the window (0.72, 0.835) every load has two attractors: {attractors:?}"
     );
-    let windows = gearscan::output::read_table(&dir, "windows").unwrap();
-    let gearscan::output::Values::Str(source) = col(&windows, "source") else {
+    let windows = gearscan::io::parquet::read_table(&dir, "windows").unwrap();
+    let gearscan::io::table::Values::Str(source) = col(&windows, "source") else {
         panic!("source is text")
     };
     assert!(
         !source.is_empty() && source.iter().all(|s| s == "starts"),
         "{source:?}"
     );
-    let starts = gearscan::output::read_table(&dir, "starts").unwrap();
-    let gearscan::output::Values::I64(labels) = col(&starts, "label") else {
+    let starts = gearscan::io::parquet::read_table(&dir, "starts").unwrap();
+    let gearscan::io::table::Values::I64(labels) = col(&starts, "label") else {
         panic!("label is i64")
     };
     assert_eq!(labels.len(), 288);
@@ -327,18 +327,19 @@ fn starts_count_attractors_in_scans_and_grids() {
     ]);
     assert!(text.contains("(+12 from starts)"), "{text}");
     check_tables(&dir, &["cases", "strobe", "starts"], Some(1));
-    let cases = gearscan::output::read_table(&dir, "cases").unwrap();
+    let cases = gearscan::io::parquet::read_table(&dir, "cases").unwrap();
     assert_eq!(
         col(&cases, "attractors"),
-        gearscan::output::Values::U32(vec![2])
+        gearscan::io::table::Values::U32(vec![2])
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn zoo_models_run_through_point_grid_and_sweep() {
-    use gearscan::models::{Job, Named};
-    use gearscan::zoo::{Duffing, DuffingParams};
+    use gearscan::jobs::zoo::Job;
+    use gearscan::models::Named;
+    use gearscan::models::duffing::{Duffing, DuffingParams};
     // point --model duffing equals the library's run of the same case.
     let text = stdout(&[
         "point",
@@ -356,12 +357,12 @@ fn zoo_models_run_through_point_grid_and_sweep() {
     p.set("gamma", 0.3).unwrap();
     let job = Job {
         params: p,
-        settings: gearscan::run::Settings::default(),
+        settings: gearscan::engine::batch::Settings::default(),
         start: None,
         axes: Vec::new(),
         threads: 1,
     };
-    let r = gearscan::models::point(&Duffing, &job);
+    let r = gearscan::jobs::zoo::point(&Duffing, &job);
     assert_eq!(v["model"], "duffing");
     assert_eq!(v["gamma"], 0.3);
     assert_eq!(v["x_rms"].as_f64().unwrap(), r.x_rms);
@@ -395,7 +396,7 @@ fn zoo_models_run_through_point_grid_and_sweep() {
     ]);
     assert!(text.contains("6 cases"), "{text}");
     check_tables(&dir, &["cases", "strobe"], Some(6));
-    let cases = gearscan::output::read_table(&dir, "cases").unwrap();
+    let cases = gearscan::io::parquet::read_table(&dir, "cases").unwrap();
     assert!(cases.iter().any(|c| c.name == "gamma") && !cases.iter().any(|c| c.name == "f_p"));
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,10 +1,10 @@
 //! Crossing-aware DP5 (`Settings::crossings`) against plain DP5: the same
 //! steady states, the same invariants, fewer right-hand-side evaluations.
 
+use gearscan::engine::batch::Settings;
+use gearscan::engine::record::{Class, Status};
 use gearscan::lanes::{Wide, Wide4, Wide8};
-use gearscan::model::{Form, Params, Ste};
-use gearscan::record::{Class, Status};
-use gearscan::run::Settings;
+use gearscan::models::gear::{Form, Params, Ste};
 
 use crate::common::{
     Record, assert_all_bitwise, assert_close, params, run, run_rel, settings, settings_tol, single,
@@ -34,7 +34,7 @@ fn plain(s: Settings) -> Settings {
 }
 
 /// Periodic cases from no impact to double-sided rattle.
-fn periodic() -> Vec<gearscan::run::Chain<Params>> {
+fn periodic() -> Vec<gearscan::engine::batch::Chain<Params>> {
     let paper = |w| params("paper", &[("omega", w)]);
     let light = |w| params("paper-light", &[("omega", w)]);
     vec![
@@ -154,14 +154,14 @@ fn crossing_aware_needs_fewer_evaluations_for_an_impacting_case() {
 
 /// Cases for the bitwise checks: a chaotic one (which turns any leak into an
 /// O(1) difference), impacting ones, a chain.
-fn mix() -> Vec<gearscan::run::Chain<Params>> {
+fn mix() -> Vec<gearscan::engine::batch::Chain<Params>> {
     let paper = |w| params("paper", &[("omega", w)]);
     let light = |w| params("paper-light", &[("omega", w)]);
     vec![
         single(0, light(0.97), Some(P11_START)),
         single(1, paper(0.55), None),
         single(2, light(0.78), Some(P15_START)),
-        gearscan::run::Chain {
+        gearscan::engine::batch::Chain {
             id: 3,
             points: vec![paper(0.8), paper(0.82), paper(0.84)],
             start: None,

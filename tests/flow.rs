@@ -1,10 +1,12 @@
-//! `gearscan::flow`: lanes against the scalar oracle, observed orders and
+//! `gearscan::engine::flow`: lanes against the scalar oracle, observed orders and
 //! exact solutions, the pendulum's attractors, independence of thread count
 //! and batch position, and the `ensemble` command.
 
-use gearscan::flow::protocol::{self, Attractor};
-use gearscan::flow::{Case, Flow, Method, Outcome, Pendulum, PendulumParams, Status, integrate};
+use gearscan::engine::flow::{Case, Flow, Method, Outcome, integrate};
+use gearscan::engine::record::Status;
 use gearscan::lanes::{Real, Wide4, Wide8};
+use gearscan::models::pendulum::{Pendulum, PendulumParams};
+use gearscan::models::protocols::{self as protocol, Attractor};
 
 fn bits<const N: usize>(o: &[Outcome<N>]) -> Vec<([u64; N], u64, u64, Status)> {
     o.iter()
@@ -289,8 +291,8 @@ fn pendulum_cases_fill_the_published_box() {
 #[test]
 fn sin_any_reduces_large_angles() {
     for x in [-5000.3, -7.0, -0.1, 0.0, 1.0, 3.2, 6.3, 1234.5678, 4.0e6] {
-        let s8 = gearscan::flow::sin_any(Wide8::splat(x)).lane(3);
-        let s1 = gearscan::flow::sin_any(x);
+        let s8 = gearscan::lanes::sin_any(Wide8::splat(x)).lane(3);
+        let s1 = gearscan::lanes::sin_any(x);
         assert!((s8 - x.sin()).abs() < 1e-12, "{x}: {s8} vs {}", x.sin());
         assert!((s1 - x.sin()).abs() < 1e-12, "{x}: {s1} vs {}", x.sin());
         assert_eq!(s8.to_bits(), s1.to_bits(), "{x}: lanes and scalar");

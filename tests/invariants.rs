@@ -2,10 +2,10 @@
 //! oracle, and a case's record depends only on the case (not on its lane,
 //! its neighbours, the lane width or the thread count).
 
+use gearscan::engine::batch::{Chain, Settings};
+use gearscan::engine::record::{Class, Status};
 use gearscan::lanes::{Real, Wide, Wide4, Wide8};
-use gearscan::model::Params;
-use gearscan::record::{Class, Status};
-use gearscan::run::{Chain, Settings};
+use gearscan::models::gear::Params;
 use proptest::prelude::*;
 use proptest::test_runner::FileFailurePersistence;
 

@@ -2,10 +2,10 @@
 
 use std::f64::consts::SQRT_2;
 
+use gearscan::engine::batch::{Method, Settings};
+use gearscan::engine::record::{Class, Regime, Status};
 use gearscan::lanes::Wide;
-use gearscan::model::{Form, Params, Ste};
-use gearscan::record::{Class, Regime, Status};
-use gearscan::run::{Method, Settings};
+use gearscan::models::gear::{Form, Params, Ste};
 
 use crate::common::{Record, params, rel_err, run, run_rel, settings, settings_tol, single};
 
@@ -154,8 +154,9 @@ fn relative_and_absolute_forms_agree_for_the_parabolic_ste() {
 
 /// −mean(D) = −2ξ·mean(Λ) with mean(λ²) = 1 + Σ_j a_j²/2, from the parameters.
 fn minus_mean_damping(p: &Params) -> f64 {
-    let msq =
-        |h: &[gearscan::model::Harmonic]| 1.0 + h.iter().map(|h| 0.5 * h.amp * h.amp).sum::<f64>();
+    let msq = |h: &[gearscan::models::gear::Harmonic]| {
+        1.0 + h.iter().map(|h| 0.5 * h.amp * h.amp).sum::<f64>()
+    };
     -2.0 * p.xi * (msq(&p.lambda_p) + p.eta * msq(&p.lambda_g))
 }
 

@@ -125,11 +125,11 @@ fn a_sweep_gives_its_response_curve_and_bifurcation_diagram() {
     );
 
     // The tables read back through the crate's own types.
-    let cases = gearscan::output::read_table(&dir, "cases").unwrap();
+    let cases = gearscan::io::parquet::read_table(&dir, "cases").unwrap();
     let names: Vec<&str> = cases.iter().map(|c| c.name.as_str()).collect();
     assert_eq!(names[..3], ["line", "direction", "chain"]);
     assert_eq!(cases[0].values.len(), 18, "9 ω × 2 directions");
-    let meta = gearscan::output::read_metadata(&dir, "cases").unwrap();
+    let meta = gearscan::io::parquet::read_metadata(&dir, "cases").unwrap();
     let scenario = &meta
         .iter()
         .find(|(k, _)| k == "gearscan.scenario")

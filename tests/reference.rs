@@ -5,9 +5,9 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
+use gearscan::engine::batch::{Periods, Settings};
 use gearscan::lanes::Wide;
-use gearscan::model::{Form, Params, Ste};
-use gearscan::run::{Periods, Settings};
+use gearscan::models::gear::{Form, Params, Ste};
 use serde_json::Value;
 
 use crate::common::{Record, run, single};

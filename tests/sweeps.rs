@@ -2,12 +2,13 @@
 //! table under grid refinement, lanes holding chains, and the gear model's
 //! reference sweeps from an independent implementation.
 
-use gearscan::model::{Form, Gear, Params, Ste};
-use gearscan::record::CaseRecord;
-use gearscan::run::Settings;
-use gearscan::scenario::Direction;
-use gearscan::sweep::{self, Analysis, Line, SweepResult};
-use gearscan::zoo::{Duffing, DuffingParams};
+use gearscan::analysis::sweep::{self, Analysis, SweepResult};
+use gearscan::engine::batch::Settings;
+use gearscan::engine::record::CaseRecord;
+use gearscan::models::duffing::{Duffing, DuffingParams};
+use gearscan::models::gear::{Form, Gear, Params, Ste};
+use gearscan::plan::lines::{self, Line};
+use gearscan::plan::range::Direction;
 
 /// Hardening Duffing oscillator with a hysteresis window of width ≈ 0.09.
 const DUFFING: DuffingParams = DuffingParams {
@@ -369,7 +370,7 @@ fn check_reference(file: &str, f_p: f64) {
         let got: Vec<_> = r
             .records
             .iter()
-            .filter(|c| sweep::direction_of(c.chain) == dir)
+            .filter(|c| lines::direction_of(c.chain) == dir)
             .collect();
         assert_eq!(refs.len(), got.len());
         let sig = |r: &RefRow| (r.regime.clone(), r.period, r.class.clone());

@@ -15,7 +15,7 @@
 //! Every figure is drawn by `plotters` on its bitmap backend and written as
 //! a PNG (the `png` crate), with an embedded font (DejaVu Sans, Bitstream
 //! Vera license, `assets/`), so no system fonts are needed. Tables are read
-//! through [`crate::output::read_table`]; this module never names arrow.
+//! through [`crate::io::parquet::read_table`]; this module never names arrow.
 //! Axis labels use MODEL.md's dimensionless quantities.
 //!
 //! A directory that is missing, empty or holds no gearscan table is an
@@ -35,7 +35,8 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::output::{self, Column, Values};
+use crate::io::parquet;
+use crate::io::table::{Column, Values};
 
 /// Default figure width in pixels.
 pub const WIDTH: u32 = 960;
@@ -185,7 +186,7 @@ impl Results {
         }
         let mut tables = Vec::new();
         for t in TABLES {
-            if !output::table_files(dir, t)?.is_empty() {
+            if !parquet::table_files(dir, t)?.is_empty() {
                 tables.push(t);
             }
         }
@@ -194,7 +195,7 @@ impl Results {
                 "is not a gearscan result directory: it has no cases, strobe, basins or trace table",
             ));
         }
-        let kv = output::read_metadata(dir, tables[0])?;
+        let kv = parquet::read_metadata(dir, tables[0])?;
         let scenario = kv
             .iter()
             .find(|(k, _)| k == "gearscan.scenario")
@@ -220,7 +221,7 @@ impl Results {
         if let Some(tab) = self.cache.borrow().get(t) {
             return Ok(tab.clone());
         }
-        let cols = output::read_table(&self.dir, t)?;
+        let cols = parquet::read_table(&self.dir, t)?;
         let rows = cols.first().map_or(0, |c| c.values.len());
         let tab = std::rc::Rc::new(Table {
             name: t,

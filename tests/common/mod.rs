@@ -1,10 +1,10 @@
 //! Helpers shared by the integration tests: building cases and chains,
 //! running them on a chosen lane type, and comparing records bit for bit.
 
+use gearscan::engine::batch::{Chain, Method, Periods, Settings, collect};
+use gearscan::engine::record::CaseRecord;
 use gearscan::lanes::Real;
-use gearscan::model::{Form, Gear, Params, Ste};
-use gearscan::record::CaseRecord;
-use gearscan::run::{Chain, Method, Periods, Settings, collect};
+use gearscan::models::gear::{Form, Gear, Params, Ste};
 
 /// A record of the gear model.
 pub type Record = CaseRecord<Params>;

@@ -1,0 +1,953 @@
+//! Command-line flags (clap) and their conversion into a checked
+//! [`Scenario`]: the only place that knows about flags.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use gearscan::engine::batch::{Method, Periods};
+use gearscan::error::{Error, Result};
+use gearscan::jobs::zoo::{JobSpec, SweepSpec};
+use gearscan::models::ModelName;
+use gearscan::models::gear::{Form, Params, Ste};
+use gearscan::plan::range::{Axis, Direction, Range};
+use gearscan::plan::scenario::{Scenario, Sweep};
+
+/// Parameter scans of nonlinear gear dynamics at SIMD speed.
+#[derive(Parser, Debug)]
+#[command(version, about, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Integrate one case and print its steady state.
+    Point(PointArgs),
+    /// Independent cases on a grid of up to three axes, written as Parquet.
+    Grid(GridArgs),
+    /// Up- and down-sweeps in ω: jumps and coexistence windows.
+    Sweep(SweepArgs),
+    /// The main job: a 2-D map of sweeps from a scenario file or preset.
+    Scan(ScanArgs),
+    /// List the built-in scenario presets, or print one as an editable TOML file.
+    Presets(PresetsArgs),
+    /// Progress of a (sharded) scan from its output directory's manifests.
+    Status(StatusArgs),
+    /// Basins of attraction over a grid of initial conditions (at one ω or across a range).
+    Basin(BasinArgs),
+    /// Bifurcation diagram in ω: strobe samples of up- and down-sweeps.
+    Bifurcation(BifurcationArgs),
+    /// One case's dense time series over chosen periods, with its strobe samples.
+    Trace(TraceArgs),
+    /// PNG figures of a result directory: response curves, maps, bifurcation diagrams, basins, traces.
+    Plot(PlotArgs),
+    /// Published ensemble benchmarks in lanes: `lorenz` (DiffEqGPU) or `pendulum` (pyBasin).
+    Ensemble(EnsembleArgs),
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Integrator {
+    /// Adaptive Dormand–Prince 5(4) (--rtol, --atol).
+    Dp54,
+    /// Classic RK4, fixed steps (--steps-per-period).
+    Rk4,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum OnOff {
+    On,
+    Off,
+}
+
+/// Model and integration flags shared by every command.
+#[derive(Args, Debug, Clone)]
+pub struct CaseArgs {
+    /// The model: gear (the gear pair, default), or a reference model of the
+    /// zoo: duffing, pendulum (`point`, `grid` and `sweep` only; set its
+    /// parameters by name with --set).
+    #[arg(long, value_parser = ["gear", "duffing", "pendulum"])]
+    pub model: Option<String>,
+    /// Scenario preset the flags start from (`gearscan presets` lists them):
+    /// paper (MODEL.md's defaults), paper-light (f_p = 0.171), fig4a, … [default: paper].
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Equation of motion: relative or absolute [default: the preset's].
+    #[arg(long, value_parser = ["relative", "absolute"])]
+    pub form: Option<String>,
+    /// Static transmission error shape: sine or parabolic [default: the preset's].
+    #[arg(long, value_parser = ["sine", "parabolic"])]
+    pub ste: Option<String>,
+    /// Any model parameter by its MODEL.md name, e.g. --set k_a1=0.3 (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Initial x (relative displacement / half-backlash) [default: static deflection].
+    #[arg(long, allow_hyphen_values = true)]
+    pub x0: Option<f64>,
+    /// Initial x′ [default: 0 with --x0, else at rest].
+    #[arg(long, allow_hyphen_values = true)]
+    pub v0: Option<f64>,
+    /// Transient forcing periods n_T, or `auto` (clip(3000/T, 20, 300)) [default: auto].
+    #[arg(long)]
+    pub transient: Option<String>,
+    /// Recorded forcing periods n_S, or `auto` (clip(2000/T, 64, 100)) [default: auto].
+    #[arg(long)]
+    pub record: Option<String>,
+    /// Relative tolerance of the adaptive stepper [default: 1e-8].
+    #[arg(long)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance of the adaptive stepper [default: 1e-8].
+    #[arg(long)]
+    pub atol: Option<f64>,
+    /// Stepping method [default: dp54].
+    #[arg(long, value_enum)]
+    pub integrator: Option<Integrator>,
+    /// RK4 steps per forcing period, even [default: 256].
+    #[arg(long)]
+    pub steps_per_period: Option<u32>,
+    /// Lyapunov exponents from the variational equation [default: on].
+    #[arg(long, value_enum)]
+    pub lyapunov: Option<OnOff>,
+    /// Relative tolerance of period detection [default: 1e-5].
+    #[arg(long)]
+    pub period_tol: Option<f64>,
+    /// Crossing-aware DP5: land on every backlash-edge crossing [default: on].
+    #[arg(long, value_enum)]
+    pub crossings: Option<OnOff>,
+    /// Worker threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+}
+
+#[derive(Args, Debug)]
+pub struct PointArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// Mesh frequency ω / ω_n [default: the preset's, 0.5].
+    #[arg(long)]
+    pub omega: Option<f64>,
+    /// Mean load f_p.
+    #[arg(long, allow_hyphen_values = true)]
+    pub fp: Option<f64>,
+    /// Parabolic STE coefficient a.
+    #[arg(long, allow_hyphen_values = true)]
+    pub a: Option<f64>,
+    /// Print one JSON object instead of a summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct GridArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// ω as start:stop:count or one value [default grid: 0.05:1:96].
+    #[arg(long)]
+    pub omega: Option<String>,
+    /// f_p as start:stop:count or one value [default grid: 0.1:2:5].
+    #[arg(long, allow_hyphen_values = true)]
+    pub fp: Option<String>,
+    /// a as start:stop:count or one value.
+    #[arg(long, allow_hyphen_values = true)]
+    pub a: Option<String>,
+    /// Output directory (must not exist or be empty) [default: gearscan-out/grid-<time>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Any parameter as an axis, NAME=start:stop:count (repeatable; the
+    /// only axes besides --omega for --model duffing/pendulum).
+    #[arg(long, value_name = "NAME=RANGE")]
+    pub axis: Vec<String>,
+    /// Also start every case from N initial conditions and count the
+    /// attractors found there (see `scan --help`) [default: 0].
+    #[arg(long, value_name = "N")]
+    pub starts: Option<u32>,
+    /// Allow grids beyond the size limits.
+    #[arg(long)]
+    pub force: bool,
+    #[command(flatten)]
+    pub run: RunFlags,
+}
+
+/// How a run that writes a directory proceeds.
+#[derive(Args, Debug, Clone)]
+pub struct RunFlags {
+    /// Continue the run in its --out directory, skipping finished chunks.
+    #[arg(long)]
+    pub resume: bool,
+    /// Run only shard I of N (chunks with id % N == I), e.g. --shard 3/8.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// No progress output (the final summary is still printed).
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Print the number of cases and chunks and an estimated run time, then stop.
+    #[arg(long)]
+    pub dry_run: bool,
+}
+
+impl RunFlags {
+    /// The shard as (i, n); (0, 1) when not sharded.
+    pub fn shard(&self) -> Result<(usize, usize)> {
+        let Some(text) = &self.shard else {
+            return Ok((0, 1));
+        };
+        let err = |why: &str| Error::Parse {
+            name: "--shard".into(),
+            text: text.clone(),
+            why: why.into(),
+        };
+        let (i, n) = text
+            .split_once('/')
+            .ok_or_else(|| err("expected I/N, e.g. 3/8"))?;
+        let i: usize = i
+            .trim()
+            .parse()
+            .map_err(|_| err("I is not a whole number"))?;
+        let n: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| err("N is not a whole number"))?;
+        if n == 0 || i >= n {
+            return Err(err("needs 0 <= I < N"));
+        }
+        Ok((i, n))
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct StatusArgs {
+    /// A scan's output directory.
+    pub dir: PathBuf,
+}
+
+fn periods(name: &str, text: &str) -> Result<Periods> {
+    if text == "auto" {
+        return Ok(Periods::Auto);
+    }
+    text.parse().map(Periods::Fixed).map_err(|_| Error::Parse {
+        name: name.into(),
+        text: text.into(),
+        why: "expected a whole number of periods or `auto`".into(),
+    })
+}
+
+/// `NAME=start:stop:count` of `--axis`.
+fn axis(text: &str) -> Result<(String, Range)> {
+    let (n, r) = text.split_once('=').ok_or_else(|| Error::Parse {
+        name: "--axis".into(),
+        text: text.into(),
+        why: "expected NAME=start:stop:count".into(),
+    })?;
+    let n = n.trim().to_string();
+    let range = Range::parse(&n, r.trim())?;
+    Ok((n, range))
+}
+
+/// `NAME=VALUE` of `--set`.
+fn name_value(text: &str) -> Result<(String, f64)> {
+    let err = |why: &str| Error::Parse {
+        name: "--set".into(),
+        text: text.into(),
+        why: why.into(),
+    };
+    let (n, v) = text
+        .split_once('=')
+        .ok_or_else(|| err("expected NAME=VALUE"))?;
+    let v: f64 = v
+        .trim()
+        .parse()
+        .map_err(|_| err("the value is not a number"))?;
+    Ok((n.trim().to_string(), v))
+}
+
+impl CaseArgs {
+    /// The scenario of the preset (or `base`, e.g. a file) with these flags
+    /// applied, before axes are added.
+    pub fn scenario(&self, base: Option<Scenario>) -> Result<Scenario> {
+        let mut s = match base {
+            Some(s) => s,
+            None => gearscan::io::scenario_file::preset(self.preset.as_deref().unwrap_or("paper"))?,
+        };
+        if let Some(f) = &self.form {
+            s.form = f.parse::<Form>()?;
+        }
+        if let Some(t) = &self.ste {
+            s.ste = t.parse::<Ste>()?;
+        }
+        for kv in &self.set {
+            let (n, v) = name_value(kv)?;
+            s.params.set(&n, v)?;
+        }
+        let (rtol, atol, spp) = match s.settings.method {
+            Method::Dp54 { rtol, atol } => (rtol, atol, 256),
+            Method::Rk4 { steps_per_period } => (1e-8, 1e-8, steps_per_period),
+        };
+        let rk4 = matches!(s.settings.method, Method::Rk4 { .. });
+        s.settings.method = match self.integrator {
+            Some(Integrator::Rk4) => Method::Rk4 {
+                steps_per_period: self.steps_per_period.unwrap_or(spp),
+            },
+            None if rk4 => Method::Rk4 {
+                steps_per_period: self.steps_per_period.unwrap_or(spp),
+            },
+            _ => Method::Dp54 {
+                rtol: self.rtol.unwrap_or(rtol),
+                atol: self.atol.unwrap_or(atol),
+            },
+        };
+        if let Some(t) = &self.transient {
+            s.settings.transient = periods("transient", t)?;
+        }
+        if let Some(r) = &self.record {
+            s.settings.record = periods("record", r)?;
+        }
+        if let Some(l) = self.lyapunov {
+            s.settings.lyapunov = l == OnOff::On;
+        }
+        if let Some(t) = self.period_tol {
+            s.settings.period_rtol = t;
+        }
+        if let Some(c) = self.crossings {
+            s.settings.crossings = c == OnOff::On;
+        }
+        s.start = match (self.x0, self.v0) {
+            (None, None) => s.start,
+            (x, v) => {
+                let rest = gearscan::engine::oscillator::Oscillator::rest(
+                    &gearscan::models::gear::Gear::new(s.form, s.ste, [&s.params]),
+                    &s.params,
+                );
+                Some((x.unwrap_or(rest.0), v.unwrap_or(0.0)))
+            }
+        };
+        Ok(s)
+    }
+}
+
+impl CaseArgs {
+    /// The zoo model `--model` names, or `None` for the gear model.
+    pub fn zoo(&self) -> Result<Option<ModelName>> {
+        match self
+            .model
+            .as_deref()
+            .map(str::parse::<ModelName>)
+            .transpose()?
+        {
+            None | Some(ModelName::Gear) => Ok(None),
+            Some(m) => Ok(Some(m)),
+        }
+    }
+
+    /// Refuse a zoo model in commands that run only the gear model.
+    pub fn gear_only(&self, command: &str) -> Result<()> {
+        match self.zoo()? {
+            None => Ok(()),
+            Some(_) => Err(Error::InvalidValue {
+                name: "--model".into(),
+                value: self.model.clone().unwrap_or_default(),
+                why: format!(
+                    "`{command}` runs the gear model; zoo models run with point, grid and sweep"
+                ),
+            }),
+        }
+    }
+
+    /// A zoo job from these flags: parameters by --set, the integration
+    /// settings and initial state; gear-only flags are refused.
+    pub fn zoo_job(&self, extra: &[(&str, Option<f64>)]) -> Result<JobSpec> {
+        for (flag, given) in [
+            ("--preset", self.preset.is_some()),
+            ("--form", self.form.is_some()),
+            ("--ste", self.ste.is_some()),
+        ] {
+            if given {
+                return Err(Error::InvalidValue {
+                    name: flag.into(),
+                    value: self.model.clone().unwrap_or_default(),
+                    why: "this flag belongs to the gear model".into(),
+                });
+            }
+        }
+        let mut set: Vec<(String, f64)> = self
+            .set
+            .iter()
+            .map(|kv| name_value(kv))
+            .collect::<Result<_>>()?;
+        for (name, v) in extra {
+            if let Some(v) = v {
+                set.push((name.to_string(), *v));
+            }
+        }
+        let gear = CaseArgs {
+            set: Vec::new(),
+            x0: None,
+            v0: None,
+            model: None,
+            ..self.clone()
+        };
+        let s = gear.scenario(None)?;
+        let start = match (self.x0, self.v0) {
+            (None, None) => None,
+            (x, v) => Some((x.unwrap_or(0.0), v.unwrap_or(0.0))),
+        };
+        if let Some((x, v)) = start {
+            if !(x.is_finite() && v.is_finite()) {
+                return Err(Error::InvalidValue {
+                    name: "--x0/--v0".into(),
+                    value: format!("{x}, {v}"),
+                    why: "the initial state must be finite".into(),
+                });
+            }
+        }
+        Ok(JobSpec {
+            set,
+            settings: s.settings,
+            start,
+            axes: Vec::new(),
+            threads: self.threads,
+        })
+    }
+}
+
+impl GridArgs {
+    /// The zoo grid: --omega and --axis.
+    pub fn zoo_job(&self) -> Result<JobSpec> {
+        for (flag, v) in [("--fp", &self.fp), ("--a", &self.a)] {
+            if v.is_some() {
+                return Err(Error::InvalidValue {
+                    name: flag.into(),
+                    value: self.case.model.clone().unwrap_or_default(),
+                    why: "a gear parameter; use --axis NAME=start:stop:count".into(),
+                });
+            }
+        }
+        if self.starts.is_some() {
+            return Err(Error::InvalidValue {
+                name: "--starts".into(),
+                value: self.case.model.clone().unwrap_or_default(),
+                why: "multi-start grids run the gear model; use `sweep --starts` for zoo models"
+                    .into(),
+            });
+        }
+        let mut job = self.case.zoo_job(&[])?;
+        if let Some(o) = &self.omega {
+            job.axes.push(("omega".into(), Range::parse("omega", o)?));
+        }
+        for a in &self.axis {
+            job.axes.push(axis(a)?);
+        }
+        Ok(job)
+    }
+}
+
+impl SweepArgs {
+    /// The zoo sweep: ω (default 0.5:2:151), line, direction, refinement,
+    /// starts.
+    pub fn zoo_spec(&self) -> Result<SweepSpec> {
+        let f = &self.sweep;
+        let omega = Range::parse("omega", f.omega.as_deref().unwrap_or("0.5:2:151"))?;
+        let line = match (&f.line, &f.values) {
+            (Some(n), Some(v)) => Some((n.clone(), Range::parse(n, v)?)),
+            _ => None,
+        };
+        let direction = match &f.direction {
+            Some(d) => d.parse()?,
+            None => Direction::Both,
+        };
+        let refine = f.refine_width(Some(gearscan::io::scenario_file::REFINE_WIDTH));
+        if let Some(w) = refine {
+            if !(w.is_finite() && w > 0.0) {
+                return Err(Error::InvalidValue {
+                    name: "--refine-width".into(),
+                    value: w.to_string(),
+                    why: "the refinement width must be a number > 0".into(),
+                });
+            }
+        }
+        let starts = f.starts.unwrap_or(0);
+        if starts > gearscan::plan::scenario::MAX_STARTS {
+            return Err(Error::TooLarge {
+                what: "starts per point".into(),
+                size: starts as usize,
+                limit: gearscan::plan::scenario::MAX_STARTS as usize,
+            });
+        }
+        Ok(SweepSpec {
+            omega,
+            line,
+            direction,
+            analysis: gearscan::analysis::sweep::Analysis { refine, starts },
+        })
+    }
+}
+
+fn set_value(p: &mut Params, name: &str, v: Option<f64>) -> Result<()> {
+    v.map_or(Ok(()), |v| p.set(name, v))
+}
+
+impl PointArgs {
+    /// The one-case scenario.
+    pub fn scenario(&self) -> Result<Scenario> {
+        let mut s = self.case.scenario(None)?;
+        s.sweep = None;
+        set_value(&mut s.params, "omega", self.omega)?;
+        set_value(&mut s.params, "f_p", self.fp)?;
+        set_value(&mut s.params, "a", self.a)?;
+        s.validate(false)?;
+        Ok(s)
+    }
+}
+
+impl GridArgs {
+    /// The grid scenario; with no axis given, the built-in default grid.
+    pub fn scenario(&self) -> Result<Scenario> {
+        let mut s = self.case.scenario(None)?;
+        s.sweep = None;
+        let given = [("omega", &self.omega), ("f_p", &self.fp), ("a", &self.a)];
+        let default = given.iter().all(|(_, v)| v.is_none());
+        for (name, text) in given {
+            let text = match (text, default, name) {
+                (Some(t), _, _) => t.as_str(),
+                (None, true, "omega") => "0.05:1:96",
+                (None, true, "f_p") => "0.1:2:5",
+                _ => continue,
+            };
+            let range = Range::parse(name, text)?;
+            s.axes.push(Axis {
+                name: name.into(),
+                range,
+            });
+        }
+        for a in &self.axis {
+            let (name, range) = axis(a)?;
+            s.params.get(&name)?;
+            s.axes.push(Axis { name, range });
+        }
+        if let Some(n) = self.starts {
+            s.starts = n;
+        }
+        s.validate(self.force)?;
+        Ok(s)
+    }
+}
+
+/// Flags shared by `sweep` and `scan`.
+#[derive(Args, Debug)]
+pub struct SweepFlags {
+    /// ω as start:stop:count [default: the preset's or file's].
+    #[arg(long)]
+    pub omega: Option<String>,
+    /// The parameter that differs between lines, e.g. f_p (with --values).
+    #[arg(long, requires = "values")]
+    pub line: Option<String>,
+    /// Values of the line parameter as start:stop:count or one value.
+    #[arg(long, requires = "line", allow_hyphen_values = true)]
+    pub values: Option<String>,
+    /// Sweep directions [default: both].
+    #[arg(long, value_parser = ["up", "down", "both"])]
+    pub direction: Option<String>,
+    /// Refine each jump by bisection (to --refine-width in ω) [default: on].
+    #[arg(long, value_enum)]
+    pub refine: Option<OnOff>,
+    /// Bracket width the bisection stops at [default: 1e-4].
+    #[arg(long)]
+    pub refine_width: Option<f64>,
+    /// Also start every point from N initial conditions (Halton points in a
+    /// box around its response) and count the attractors found there
+    /// [default: 0, or the file's `starts`].
+    #[arg(long, value_name = "N")]
+    pub starts: Option<u32>,
+    /// Allow maps beyond the size limits.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl SweepFlags {
+    /// The refinement width these flags leave of `current`.
+    fn refine_width(&self, current: Option<f64>) -> Option<f64> {
+        match (self.refine, self.refine_width) {
+            (Some(OnOff::Off), _) => None,
+            (_, Some(w)) => Some(w),
+            (Some(OnOff::On), None) => current.or(Some(gearscan::io::scenario_file::REFINE_WIDTH)),
+            (None, None) => current,
+        }
+    }
+
+    /// Apply the flags to `s` (which may already have a sweep) and check it.
+    pub fn apply(&self, mut s: Scenario) -> Result<Scenario> {
+        let mut sw = s.sweep.take().unwrap_or(Sweep {
+            omega: Range::parse("omega", "0.01:1:199")?,
+            line: None,
+            direction: Direction::Both,
+            refine: Some(gearscan::io::scenario_file::REFINE_WIDTH),
+        });
+        if let Some(o) = &self.omega {
+            sw.omega = Range::parse("omega", o)?;
+        }
+        if let (Some(name), Some(v)) = (&self.line, &self.values) {
+            if name == "omega" {
+                return Err(Error::InvalidValue {
+                    name: "--line".into(),
+                    value: name.clone(),
+                    why: "ω is the swept parameter; lines run across another one".into(),
+                });
+            }
+            s.params.get(name)?;
+            sw.line = Some(Axis {
+                name: name.clone(),
+                range: Range::parse(name, v)?,
+            });
+        }
+        if let Some(d) = &self.direction {
+            sw.direction = d.parse()?;
+        }
+        sw.refine = self.refine_width(sw.refine);
+        s.sweep = Some(sw);
+        if let Some(n) = self.starts {
+            s.starts = n;
+        }
+        s.validate(self.force)?;
+        Ok(s)
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    #[command(flatten)]
+    pub sweep: SweepFlags,
+    /// Also write the tables cases, strobe, jumps, windows into this directory.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub run: RunFlags,
+}
+
+#[derive(Args, Debug)]
+pub struct ScanArgs {
+    /// Scenario file (TOML; `gearscan presets NAME` prints one to start from).
+    pub file: Option<PathBuf>,
+    #[command(flatten)]
+    pub case: CaseArgs,
+    #[command(flatten)]
+    pub sweep: SweepFlags,
+    /// Output directory (must not exist or be empty) [default: gearscan-out/scan-<time>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub run: RunFlags,
+}
+
+#[derive(Args, Debug)]
+pub struct PresetsArgs {
+    /// Print this preset as a TOML scenario file.
+    pub name: Option<String>,
+}
+
+impl SweepArgs {
+    /// The sweep scenario: the preset (default `paper`) with the flags applied.
+    pub fn scenario(&self) -> Result<Scenario> {
+        self.sweep.apply(self.case.scenario(None)?)
+    }
+}
+
+impl ScanArgs {
+    /// The scan scenario: the file, else the preset (default `default`), with
+    /// the flags applied.
+    pub fn scenario(&self) -> Result<Scenario> {
+        let base = match (&self.file, &self.case.preset) {
+            (Some(f), None) => gearscan::io::scenario_file::load(f)?,
+            (Some(_), Some(_)) => {
+                return Err(Error::InvalidValue {
+                    name: "--preset".into(),
+                    value: "with a file".into(),
+                    why: "give a scenario file or a preset, not both".into(),
+                });
+            }
+            (None, p) => gearscan::io::scenario_file::preset(p.as_deref().unwrap_or("default"))?,
+        };
+        self.sweep.apply(self.case.scenario(Some(base))?)
+    }
+}
+
+/// Flags of `gearscan basin`. Its `--x0`/`--v0` are grids, so the single
+/// initial state of [`CaseArgs`] is renamed (`--start-x0`, `--start-v0`,
+/// hidden): it only moves the response that sizes the default grid.
+#[derive(Args, Debug)]
+#[command(mut_arg("x0", |a| a.long("start-x0").hide(true)))]
+#[command(mut_arg("v0", |a| a.long("start-v0").hide(true)))]
+#[command(mut_arg("transient", |a| {
+    let h = "Transient periods of one settling round, or `auto` (clip(3000/T, 20, 300)) [default: 50]";
+    a.help(h).long_help(h)
+}))]
+#[command(mut_arg("record", |a| {
+    let h = "Recorded periods of one settling round, or `auto` (clip(2000/T, 64, 100)) [default: 32]";
+    a.help(h).long_help(h)
+}))]
+pub struct BasinArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// ω: one value, or start:stop:count for basins across ω with labels continued
+    /// from each ω to the next [default: the preset's, 0.5].
+    #[arg(long)]
+    pub omega: Option<String>,
+    /// Initial x grid, lo:hi:n [default: the response from rest, x_min..x_max, widened by
+    /// half its span on each side; n = 100, or 40 with an ω range].
+    #[arg(
+        id = "x0_grid",
+        long = "x0",
+        value_name = "LO:HI:N",
+        allow_hyphen_values = true
+    )]
+    pub x0: Option<String>,
+    /// Initial x′ grid, lo:hi:n [default: as --x0, from the extremes of x′].
+    #[arg(
+        id = "v0_grid",
+        long = "v0",
+        value_name = "LO:HI:N",
+        allow_hyphen_values = true
+    )]
+    pub v0: Option<String>,
+    /// Settling rounds: a case not yet periodic continues for another
+    /// --transient + --record periods, up to this many rounds [default: 4].
+    #[arg(long)]
+    pub rounds: Option<u32>,
+    /// Attractor matching tolerance, relative to the orbit's size [default: 1e-3].
+    #[arg(long)]
+    pub tol: Option<f64>,
+    /// Continuation across ω: largest centroid distance (relative to the
+    /// orbits' size) at which an attractor continues one at the previous ω [default: 0.3].
+    #[arg(long)]
+    pub match_tol: Option<f64>,
+    /// Output directory (must not exist or be empty) [default: gearscan-out/basin-<time>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Allow grids beyond the size limits.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl BasinArgs {
+    /// The scenario (one settling round in its settings: --transient and
+    /// --record default to 50 and 32 here) and what to compute.
+    pub fn scenario(&self) -> Result<(Scenario, gearscan::jobs::basin::Spec)> {
+        use gearscan::analysis::basin;
+        let mut s = self.case.scenario(None)?;
+        s.sweep = None;
+        if self.case.transient.is_none() {
+            s.settings.transient = Periods::Fixed(basin::TRANSIENT);
+        }
+        if self.case.record.is_none() {
+            s.settings.record = Periods::Fixed(basin::RECORD);
+        }
+        let omega = match &self.omega {
+            Some(text) => Range::parse("omega", text)?,
+            None => Range::single(s.params.omega),
+        };
+        s.params.set("omega", omega.start)?;
+        s.validate(false)?;
+        let grid = |name: &str, text: &Option<String>| {
+            text.as_deref().map(|t| Range::parse(name, t)).transpose()
+        };
+        let spec = gearscan::jobs::basin::Spec {
+            omega,
+            x0: grid("x0", &self.x0)?,
+            v0: grid("v0", &self.v0)?,
+            rounds: self.rounds.unwrap_or(basin::ROUNDS),
+            tol: self.tol.unwrap_or(gearscan::analysis::labels::TOL),
+            match_tol: self.match_tol.unwrap_or(basin::MATCH_TOL),
+        };
+        spec.validate(&s, self.force)?;
+        Ok((s, spec))
+    }
+}
+
+/// Flags of `gearscan bifurcation`.
+#[derive(Args, Debug)]
+pub struct BifurcationArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// ω as start:stop:count [default: the preset's sweep range].
+    #[arg(long)]
+    pub omega: Option<String>,
+    /// Strobe samples per ω: the recorded periods [default: --record, auto = clip(2000/T, 64, 100)].
+    #[arg(long, conflicts_with = "record")]
+    pub samples: Option<u32>,
+    /// Sweep directions [default: both].
+    #[arg(long, value_parser = ["up", "down", "both"])]
+    pub direction: Option<String>,
+    /// Output directory (must not exist or be empty) [default: gearscan-out/bifurcation-<time>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Allow maps beyond the size limits.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl BifurcationArgs {
+    /// One line of sweeps in ω, no jump refinement, --samples recorded periods.
+    pub fn scenario(&self) -> Result<Scenario> {
+        let mut s = self.case.scenario(None)?;
+        let mut sw = s.sweep.take().unwrap_or(Sweep {
+            omega: Range::parse("omega", "0.01:1:199")?,
+            line: None,
+            direction: Direction::Both,
+            refine: None,
+        });
+        if let Some(o) = &self.omega {
+            sw.omega = Range::parse("omega", o)?;
+        }
+        sw.line = None;
+        sw.refine = None;
+        sw.direction = match &self.direction {
+            Some(d) => d.parse()?,
+            None => Direction::Both,
+        };
+        s.sweep = Some(sw);
+        if let Some(n) = self.samples {
+            s.settings.record = Periods::Fixed(n);
+        }
+        s.validate(self.force)?;
+        Ok(s)
+    }
+}
+
+/// Flags of `gearscan trace`.
+#[derive(Args, Debug)]
+pub struct TraceArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// Mesh frequency ω / ω_n [default: the preset's, 0.5].
+    #[arg(long)]
+    pub omega: Option<f64>,
+    /// Periods to trace, FIRST:END (END excluded), counted like the strobe samples
+    /// from the end of the transient.
+    #[arg(long, default_value = "0:10", value_name = "FIRST:END")]
+    pub periods: String,
+    /// Samples per period.
+    #[arg(long, default_value_t = 200)]
+    pub per_period: u32,
+    /// Output directory (must not exist or be empty) [default: gearscan-out/trace-<time>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+impl TraceArgs {
+    /// The one-case scenario and the window.
+    pub fn scenario(&self) -> Result<(Scenario, gearscan::jobs::trace::Window)> {
+        let mut s = self.case.scenario(None)?;
+        s.sweep = None;
+        set_value(&mut s.params, "omega", self.omega)?;
+        s.validate(false)?;
+        let w = gearscan::jobs::trace::Window::parse(&self.periods, self.per_period)?;
+        Ok((s, w))
+    }
+}
+
+/// Flags of `gearscan plot`.
+#[derive(Args, Debug)]
+pub struct PlotArgs {
+    /// A result directory of gearscan (sweep, scan, grid, bifurcation, basin or trace).
+    pub dir: PathBuf,
+    /// Folder for the PNG files [default: DIR/plots].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Figure width in pixels.
+    #[arg(long, default_value_t = gearscan::plot::WIDTH)]
+    pub width: u32,
+    /// Figure height in pixels.
+    #[arg(long, default_value_t = gearscan::plot::HEIGHT)]
+    pub height: u32,
+}
+
+impl PlotArgs {
+    /// The plot options.
+    pub fn options(&self) -> gearscan::plot::Options {
+        gearscan::plot::Options {
+            out: self.out.clone(),
+            width: self.width,
+            height: self.height,
+        }
+    }
+}
+
+/// The protocols of `gearscan ensemble`.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum Protocol {
+    /// DiffEqGPU's Lorenz ensemble: ρ evenly over [0, 21], u₀ = (1, 0, 0), t ∈ [0, 1], 1000 fixed steps.
+    Lorenz,
+    /// pyBasin's pendulum: uniform ICs, t ∈ [0, 1000], adaptive DP5(4) at rtol 1e-8, atol 1e-6.
+    Pendulum,
+}
+
+/// Fixed-step methods of the Lorenz protocol.
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum FixedMethod {
+    /// Classic RK4 (four evaluations per step).
+    Rk4,
+    /// Dormand–Prince's fifth-order solution without error control (six per step, like Tsit5).
+    Dp5,
+}
+
+/// Flags of `gearscan ensemble`.
+#[derive(Args, Debug)]
+pub struct EnsembleArgs {
+    /// The protocol to run.
+    #[arg(value_enum)]
+    pub protocol: Protocol,
+    /// Trajectories [default: 524288 (lorenz), 100000 (pendulum)].
+    #[arg(long)]
+    pub n: Option<usize>,
+    /// End time [default: 1 (lorenz, still 1000 steps), 1000 (pendulum)].
+    #[arg(long)]
+    pub t_end: Option<f64>,
+    /// Lorenz stepping method [default: rk4].
+    #[arg(long, value_enum, default_value = "rk4")]
+    pub method: FixedMethod,
+    /// Lanes per vector: 1 (scalar f64), 4 (f64x4) or 8 (f64x8) [default: the protocol's measured best].
+    #[arg(long, value_parser = ["1", "4", "8"])]
+    pub width: Option<String>,
+    /// Seed of the pendulum's initial conditions.
+    #[arg(long, default_value_t = 42)]
+    pub seed: u64,
+    /// Worker threads (0: all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Also write the per-trajectory table `trajectories/part-00000.parquet` here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+impl EnsembleArgs {
+    /// Trajectories and end time, checked: n ≥ 1, end time finite and > 0.
+    pub fn checked(&self) -> Result<(usize, f64)> {
+        let (n, t) = match self.protocol {
+            Protocol::Lorenz => (
+                gearscan::models::protocols::LORENZ_N,
+                gearscan::models::protocols::LORENZ_SPAN.1,
+            ),
+            Protocol::Pendulum => (
+                gearscan::models::protocols::PENDULUM_N,
+                gearscan::models::protocols::PENDULUM_SPAN.1,
+            ),
+        };
+        let n = self.n.unwrap_or(n);
+        let t = self.t_end.unwrap_or(t);
+        if n == 0 {
+            return Err(Error::InvalidValue {
+                name: "--n".into(),
+                value: "0".into(),
+                why: "needs at least one trajectory".into(),
+            });
+        }
+        if !(t.is_finite() && t > 0.0) {
+            return Err(Error::InvalidValue {
+                name: "--t-end".into(),
+                value: t.to_string(),
+                why: "must be a finite time > 0".into(),
+            });
+        }
+        Ok((n, t))
+    }
+}

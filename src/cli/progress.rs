@@ -1,0 +1,122 @@
+//! Progress of a run on the terminal: a bar (indicatif) with cases done,
+//! cases per second and ETA; plain periodic lines when stderr is not a
+//! terminal (logs of batch jobs); nothing with `--quiet`.
+
+use std::io::IsTerminal;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use gearscan::jobs::scan::Event;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+/// Seconds between plain progress lines.
+const LOG_EVERY: Duration = Duration::from_secs(10);
+
+/// A progress reporter for one run; `report` is the [`Event`] callback.
+pub struct Progress {
+    bar: Option<ProgressBar>,
+    quiet: bool,
+    title: String,
+    total: AtomicUsize,
+    done: AtomicUsize,
+    start: Instant,
+    last_line: Mutex<Instant>,
+}
+
+impl Progress {
+    /// A bar on a terminal, lines elsewhere, silence if `quiet`.
+    pub fn new(quiet: bool, title: String) -> Self {
+        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+            let b = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
+            b.set_style(
+                ProgressStyle::with_template(
+                    "{bar:40.cyan/blue} {pos}/{len} cases  {per_sec}  ETA {eta}  {msg}",
+                )
+                .expect("a valid template"),
+            );
+            b
+        });
+        Progress {
+            bar,
+            quiet,
+            title,
+            total: AtomicUsize::new(0),
+            done: AtomicUsize::new(0),
+            start: Instant::now(),
+            last_line: Mutex::new(Instant::now()),
+        }
+    }
+
+    /// Take one event.
+    pub fn report(&self, e: Event) {
+        match e {
+            Event::Planned {
+                cases,
+                chunks,
+                skipped_chunks,
+                total_chunks,
+            } => {
+                self.total.store(cases, Ordering::Relaxed);
+                if let Some(b) = &self.bar {
+                    b.set_length(cases as u64);
+                }
+                if !self.quiet {
+                    let skip = if skipped_chunks > 0 {
+                        format!(", {skipped_chunks} already done")
+                    } else {
+                        String::new()
+                    };
+                    self.line(format!(
+                        "{}: {cases} cases in {chunks} of {total_chunks} chunks{skip}",
+                        self.title
+                    ));
+                }
+            }
+            Event::Case => {
+                let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+                if let Some(b) = &self.bar {
+                    b.inc(1);
+                } else if !self.quiet {
+                    let mut last = self.last_line.lock().expect("no panic holds the lock");
+                    if last.elapsed() >= LOG_EVERY {
+                        *last = Instant::now();
+                        drop(last);
+                        self.plain(done);
+                    }
+                }
+            }
+            Event::Chunk { id } => {
+                if let Some(b) = &self.bar {
+                    b.set_message(format!("chunk {id} written"));
+                }
+            }
+        }
+    }
+
+    fn plain(&self, done: usize) {
+        let total = self.total.load(Ordering::Relaxed).max(1);
+        let secs = self.start.elapsed().as_secs_f64();
+        let rate = done as f64 / secs.max(1e-9);
+        let eta = (total.saturating_sub(done)) as f64 / rate.max(1e-9);
+        self.line(format!(
+            "{done}/{total} cases ({:.1}%), {rate:.0} cases/s, ETA {eta:.0} s",
+            100.0 * done as f64 / total as f64
+        ));
+    }
+
+    /// A line that does not tear the bar.
+    fn line(&self, text: String) {
+        match &self.bar {
+            Some(b) => b.println(format!("gearscan: {text}")),
+            None => eprintln!("gearscan: {text}"),
+        }
+    }
+
+    /// Remove the bar.
+    pub fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}

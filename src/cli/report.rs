@@ -1,0 +1,607 @@
+//! What the commands print: readable summaries and JSON.
+
+use std::path::{Path, PathBuf};
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use gearscan::engine::record::CaseRecord;
+use gearscan::jobs::Summary;
+use gearscan::models::gear::Params;
+use gearscan::plan::scenario::Scenario;
+
+/// A fresh output directory name: `gearscan-out/<what>-<UTC time>`.
+pub fn default_out(what: &str) -> PathBuf {
+    let secs = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (days, rem) = ((secs / 86_400) as i64, secs % 86_400);
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    PathBuf::from("gearscan-out").join(format!(
+        "{what}-{y:04}{m:02}{d:02}-{:02}{:02}{:02}",
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60
+    ))
+}
+
+/// Print one case: a summary, or with `json` one JSON object.
+pub fn point(s: &Scenario, r: &CaseRecord<Params>, json: bool) -> anyhow::Result<()> {
+    let p = &r.params;
+    if json {
+        let mut o = serde_json::json!({
+            "omega": p.omega, "f_p": p.f_p, "a": p.a,
+            "form": s.form.to_string(), "ste": s.ste.to_string(),
+            "x_mean": r.x_mean, "x_rms": r.x_rms, "x_std": r.x_std,
+            "x_min": r.x_min, "x_max": r.x_max,
+            "regime": r.regime.as_str(), "impacts_per_period": r.impacts_per_period,
+            "period": r.period, "lyap_1": r.lyap_1, "lyap_2": r.lyap_2,
+            "lyap_sum_residual": r.lyap_sum_residual,
+            "class": r.class.as_str(), "status": r.status.as_str(),
+            "steps": r.steps, "rejected": r.rejected,
+            "retaken": r.retaken, "evals": r.evals,
+            "transient": r.transient, "record": r.record,
+            "x_end": r.x_end, "v_end": r.v_end,
+            "strobe": r.strobe,
+        });
+        let params = o.as_object_mut().expect("an object");
+        for name in Params::names(p.harmonics()) {
+            params.entry(name.clone()).or_insert(p.get(&name)?.into());
+        }
+        println!("{}", serde_json::to_string(&o)?);
+        return Ok(());
+    }
+    println!(
+        "ω = {}  f_p = {}  a = {}  ({} form, {} STE, preset {})",
+        p.omega, p.f_p, p.a, s.form, s.ste, s.preset
+    );
+    record_lines(r);
+    Ok(())
+}
+
+/// The steady-state lines of a point's summary, for any model.
+fn record_lines<P>(r: &CaseRecord<P>) {
+    println!(
+        "status   {}   class {}   period {}",
+        r.status, r.class, r.period
+    );
+    println!(
+        "regime   {}   impacts/period {:.4}",
+        r.regime, r.impacts_per_period
+    );
+    println!(
+        "x        mean {:.8}  rms {:.8}  std {:.8}",
+        r.x_mean, r.x_rms, r.x_std
+    );
+    println!("         min {:.8}  max {:.8}", r.x_min, r.x_max);
+    println!(
+        "lyapunov λ₁ {:.6}  λ₂ {:.6}  sum residual {:.1e}",
+        r.lyap_1, r.lyap_2, r.lyap_sum_residual
+    );
+    println!(
+        "periods  {} transient + {} recorded   steps {} (+{} rejected, +{} retaken)   {} evaluations",
+        r.transient, r.record, r.steps, r.rejected, r.retaken, r.evals
+    );
+}
+
+/// Print one case of a zoo model (`--model`): a summary, or JSON.
+pub fn zoo_point(
+    model: &str,
+    params: &serde_json::Value,
+    r: &CaseRecord<()>,
+    json: bool,
+) -> anyhow::Result<()> {
+    if json {
+        let mut o = serde_json::json!({
+            "model": model,
+            "x_mean": r.x_mean, "x_rms": r.x_rms, "x_std": r.x_std,
+            "x_min": r.x_min, "x_max": r.x_max,
+            "regime": r.regime.as_str(), "impacts_per_period": r.impacts_per_period,
+            "period": r.period, "lyap_1": r.lyap_1, "lyap_2": r.lyap_2,
+            "lyap_sum_residual": r.lyap_sum_residual,
+            "class": r.class.as_str(), "status": r.status.as_str(),
+            "steps": r.steps, "rejected": r.rejected, "retaken": r.retaken, "evals": r.evals,
+            "transient": r.transient, "record": r.record,
+            "x_end": r.x_end, "v_end": r.v_end,
+            "strobe": r.strobe,
+        });
+        let fields = o.as_object_mut().expect("an object");
+        if let Some(p) = params.as_object() {
+            for (k, v) in p {
+                fields.insert(k.clone(), v.clone());
+            }
+        }
+        println!("{}", serde_json::to_string(&o)?);
+        return Ok(());
+    }
+    let p: Vec<String> = params
+        .as_object()
+        .map(|m| m.iter().map(|(k, v)| format!("{k} = {v}")).collect())
+        .unwrap_or_default();
+    println!("{model}: {}", p.join("  "));
+    record_lines(r);
+    Ok(())
+}
+
+fn counts(m: &std::collections::BTreeMap<&'static str, usize>) -> String {
+    m.iter()
+        .map(|(k, v)| format!("{k} {v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Print the summary of a grid or scan.
+pub fn summary(what: &str, s: &Summary, out: &Path) {
+    println!(
+        "{what}: {} cases{} in {:.2} s ({:.0} cases/s), {} steps (+{} rejected)",
+        s.cases,
+        starts_note(s),
+        s.elapsed.as_secs_f64(),
+        s.rate(),
+        s.steps,
+        s.rejected
+    );
+    println!("status:  {}", counts(&s.by_status));
+    println!("class:   {}", counts(&s.by_class));
+    println!("regime:  {}", counts(&s.by_regime));
+    let mut tables: Vec<String> = s
+        .files
+        .iter()
+        .filter_map(|f| {
+            f.parent()?
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+        })
+        .collect();
+    tables.sort();
+    tables.dedup();
+    println!(
+        "tables in {}: {} ({} files written)",
+        out.display(),
+        tables.join(", "),
+        s.files.len()
+    );
+}
+
+use gearscan::analysis::sweep::{JumpRow, WindowRow};
+
+fn side(s: &gearscan::analysis::sweep::Side) -> String {
+    format!(
+        "{:>9.4} {:>3} {:<12} {}",
+        s.x_rms, s.period, s.regime, s.class
+    )
+}
+
+fn line_label(param: &str, v: f64) -> String {
+    if v.is_nan() {
+        "-".into()
+    } else {
+        format!("{param}={v}")
+    }
+}
+
+/// The jumps as a readable table.
+pub fn jumps_table(param: &str, jumps: &[JumpRow]) {
+    println!(
+        "{:<4} {:<5} {:<12} {:>9} {:>9} {:>10}  {:<18} {:<34} after",
+        "line",
+        "dir",
+        "",
+        "ω before",
+        "ω after",
+        "ω jump",
+        "changed",
+        "before (x_rms period regime class)"
+    );
+    for j in jumps {
+        println!(
+            "{:<4} {:<5} {:<12} {:>9.4} {:>9.4} {:>10.5}  {:<18} {:<34} {}",
+            j.line,
+            j.direction,
+            line_label(param, j.line_value),
+            j.omega_before,
+            j.omega_after,
+            j.omega_jump,
+            j.changed,
+            side(&j.before),
+            side(&j.after)
+        );
+    }
+}
+
+/// " (+N from starts)" when the run had starts.
+fn starts_note(s: &Summary) -> String {
+    if s.starts > 0 {
+        format!(" (+{} from starts)", s.starts)
+    } else {
+        String::new()
+    }
+}
+
+/// The coexistence windows as a readable table.
+pub fn windows_table(param: &str, windows: &[WindowRow]) {
+    println!(
+        "{:<4} {:<12} {:<6} {:>8} {:>8} {:>6}  {:<34} down / other (at the window's middle)",
+        "line", "", "from", "ω lo", "ω hi", "points", "up / first (x_rms period regime class)"
+    );
+    for w in windows {
+        println!(
+            "{:<4} {:<12} {:<6} {:>8.4} {:>8.4} {:>6}  {:<34} {}",
+            w.line,
+            line_label(param, w.line_value),
+            w.source,
+            w.omega_lo,
+            w.omega_hi,
+            w.points,
+            side(&w.up),
+            side(&w.down)
+        );
+    }
+}
+
+/// Print a sweep's jumps and windows.
+pub fn sweep(
+    param: &str,
+    jumps: &[JumpRow],
+    windows: &[WindowRow],
+    summary: &Summary,
+    refine_cases: usize,
+    out: Option<&Path>,
+) {
+    println!("jumps ({}):", jumps.len());
+    jumps_table(param, jumps);
+    println!("\ncoexistence windows ({}):", windows.len());
+    windows_table(param, windows);
+    println!(
+        "\n{} cases{} (+{} to refine jumps) in {:.2} s ({:.0} cases/s)",
+        summary.cases,
+        starts_note(summary),
+        refine_cases,
+        summary.elapsed.as_secs_f64(),
+        (summary.cases + summary.starts + refine_cases) as f64
+            / summary.elapsed.as_secs_f64().max(1e-9)
+    );
+    if let Some(dir) = out {
+        println!("tables in {}", dir.display());
+    }
+}
+
+/// The name of a sweep scenario's line parameter ("" for one line).
+pub fn line_param(s: &Scenario) -> &str {
+    s.sweep
+        .as_ref()
+        .and_then(|sw| sw.line.as_ref())
+        .map_or("", |a| a.name.as_str())
+}
+
+/// The command that resumes a run into `out`.
+pub fn resume_command(out: &Path, (i, n): (usize, usize)) -> String {
+    let args: Vec<String> = std::env::args().collect();
+    let mut cmd: Vec<String> = args.iter().filter(|a| *a != "--resume").cloned().collect();
+    if !args.iter().any(|a| a == "--out" || a.starts_with("--out=")) {
+        cmd.push("--out".into());
+        cmd.push(out.display().to_string());
+    }
+    if n > 1 && !args.iter().any(|a| a.starts_with("--shard")) {
+        cmd.push(format!("--shard {i}/{n}"));
+    }
+    cmd.push("--resume".into());
+    cmd.join(" ")
+}
+
+/// Print what a run into a directory did.
+pub fn outcome(
+    what: &str,
+    s: &Scenario,
+    o: &gearscan::jobs::scan::Outcome,
+    out: &Path,
+    shard: (usize, usize),
+) {
+    if o.interrupted {
+        println!(
+            "chunks: {} written now, {} of {} finished",
+            o.chunks_written, o.chunks_finished, o.chunks_total
+        );
+        return;
+    }
+    if what == "sweep" {
+        sweep(
+            line_param(s),
+            &o.jumps,
+            &o.windows,
+            &o.summary,
+            o.refine_cases,
+            Some(out),
+        );
+        return;
+    }
+    if s.sweep.is_some() {
+        println!(
+            "jumps: {} ({} up, {} down)   coexistence windows: {}   refinement cases: {}",
+            o.jumps.len(),
+            o.jumps.iter().filter(|j| j.direction == "up").count(),
+            o.jumps.iter().filter(|j| j.direction == "down").count(),
+            o.windows.len(),
+            o.refine_cases
+        );
+    }
+    summary(what, &o.summary, out);
+    let shard_note = if shard.1 > 1 {
+        format!(" (this was shard {}/{})", shard.0, shard.1)
+    } else {
+        String::new()
+    };
+    println!(
+        "chunks: {} written now, {} of {} finished{shard_note}",
+        o.chunks_written, o.chunks_finished, o.chunks_total
+    );
+}
+
+/// `gearscan status DIR`.
+pub fn status(dir: &Path) -> anyhow::Result<()> {
+    let st = gearscan::io::manifest::status(dir)?;
+    let total = st.info.chunks;
+    println!(
+        "scan `{}` (fingerprint {}), {} cases in {} chunks",
+        st.info.scenario.name, st.info.fingerprint, st.info.cases, total
+    );
+    for m in &st.manifests {
+        let mine = gearscan::jobs::scan::shard_chunks(total, (m.shard, m.shards)).len();
+        println!(
+            "  shard {}/{}: {} of {} chunks finished",
+            m.shard,
+            m.shards,
+            m.finished.len(),
+            mine
+        );
+    }
+    let pct = 100.0 * st.finished.len() as f64 / total.max(1) as f64;
+    println!(
+        "finished: {} of {} chunks ({pct:.1}%){}",
+        st.finished.len(),
+        total,
+        if st.finished.len() == total {
+            ": complete"
+        } else {
+            ""
+        }
+    );
+    Ok(())
+}
+
+/// `--dry-run`: the plan and an estimated run time from a short calibration.
+pub fn dry_run(s: &Scenario, shard: (usize, usize), threads: usize) -> anyhow::Result<()> {
+    let chunks = gearscan::plan::chunks(s);
+    let mine = gearscan::jobs::scan::shard_chunks(chunks.len(), shard).len();
+    let cases = s.cases();
+    let my_cases = (cases as f64 * mine as f64 / chunks.len().max(1) as f64).round() as usize;
+    let (n, secs) = gearscan::jobs::calibrate(s, threads);
+    let rate = n as f64 / secs.max(1e-9);
+    println!(
+        "scenario `{}`: {cases} cases in {} chunks",
+        s.name,
+        chunks.len()
+    );
+    if shard.1 > 1 {
+        println!(
+            "shard {}/{}: {mine} chunks, about {my_cases} cases",
+            shard.0, shard.1
+        );
+    }
+    println!(
+        "calibration: {n} cases in {secs:.2} s ({rate:.0} cases/s); estimated run time {} (plus jump refinement)",
+        human(my_cases as f64 / rate)
+    );
+    Ok(())
+}
+
+fn human(secs: f64) -> String {
+    if secs < 120.0 {
+        format!("{secs:.0} s")
+    } else if secs < 7200.0 {
+        format!("{:.0} min", secs / 60.0)
+    } else {
+        format!("{:.1} h", secs / 3600.0)
+    }
+}
+
+/// List the presets, or print one as TOML.
+pub fn presets(name: Option<&str>) -> anyhow::Result<()> {
+    use gearscan::io::scenario_file::{PRESETS, preset, to_toml};
+    match name {
+        None => {
+            for (n, d) in PRESETS {
+                println!("{n:<12} {d}");
+            }
+            println!(
+                "\n`gearscan presets NAME > my.toml` writes one to edit; run it with `gearscan scan my.toml`."
+            );
+        }
+        Some(n) => {
+            let s = preset(n)?;
+            let d = PRESETS.iter().find(|p| p.0 == n).map(|p| p.1);
+            print!("{}", to_toml(&s, d));
+        }
+    }
+    Ok(())
+}
+
+/// The line `gearscan basin` prints before it starts.
+pub fn basin_start(spec: &gearscan::jobs::basin::Spec, out: &Path) {
+    let (nx, nv) = spec.counts();
+    let omega = if spec.omega.count == 1 {
+        format!("ω = {}", spec.omega.start)
+    } else {
+        format!(
+            "ω = {}:{}:{}",
+            spec.omega.start, spec.omega.stop, spec.omega.count
+        )
+    };
+    let sized = if spec.x0.is_some() && spec.v0.is_some() {
+        ""
+    } else {
+        " (sized to the response)"
+    };
+    eprintln!(
+        "gearscan basin: {omega}, {nx} × {nv} initial conditions{sized} → {}",
+        out.display()
+    );
+}
+
+/// The attractors of a basin run with their basin fractions, and timing.
+pub fn basin(r: &gearscan::jobs::basin::BasinResult, out: &Path) {
+    let secs = r.elapsed.as_secs_f64().max(1e-9);
+    let g = &r.grid;
+    println!(
+        "basin: {} initial conditions ({} cases with settling rounds and representatives) in {:.2} s \
+         ({:.0} initial conditions/s, {:.0} cases/s)",
+        r.ics(),
+        r.cases(),
+        secs,
+        r.ics() as f64 / secs,
+        r.cases() as f64 / secs
+    );
+    println!(
+        "grid: x0 ∈ [{:.4}, {:.4}] × {}, v0 ∈ [{:.4}, {:.4}] × {}",
+        g.x0.start, g.x0.stop, g.x0.count, g.v0.start, g.v0.stop, g.v0.count
+    );
+    println!(
+        "{:>8} {:>5} {:>6} {:<14} {:<13} {:>9} {:>9} {:>9} {:>8}",
+        "ω", "label", "period", "class", "regime", "x_rms", "lyap_1", "fraction", "count"
+    );
+    for b in &r.basins {
+        for a in &b.attractors {
+            println!(
+                "{:>8.4} {:>5} {:>6} {:<14} {:<13} {:>9.4} {:>9.4} {:>9.4} {:>8}",
+                b.params.omega,
+                a.label,
+                a.period,
+                a.record.class.as_str(),
+                a.record.regime.as_str(),
+                a.record.x_rms,
+                a.record.lyap_1,
+                b.fraction(a.label),
+                a.count
+            );
+        }
+        let u = b.unsettled();
+        if u > 0 {
+            println!(
+                "{:>8.4} {:>5} {:>6} {:<14} {:<13} {:>9} {:>9} {:>9.4} {:>8}",
+                b.params.omega,
+                -1,
+                "",
+                "(not settled)",
+                "",
+                "",
+                "",
+                b.fraction(-1),
+                u
+            );
+        }
+    }
+    println!("tables in {}:", out.display());
+    for f in &r.files {
+        println!("  {}", f.display());
+    }
+}
+
+/// Where the period (or class) changes along each sweep of a bifurcation
+/// map, then its size and timing.
+pub fn bifurcation(
+    r: &gearscan::analysis::sweep::SweepResult<Params>,
+    summary: &Summary,
+    files: &[PathBuf],
+) {
+    use gearscan::analysis::labels::{TOL, period_of};
+    println!("period changes along the sweeps:");
+    println!(
+        "{:<5} {:>9}   {:>9}  {:>8}  class",
+        "dir", "ω before", "ω after", "period"
+    );
+    let mut changes = 0;
+    for chain in r.records.chunk_by(|a, b| a.chain == b.chain) {
+        for w in chain.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            let (pa, pb) = (period_of(a, TOL), period_of(b, TOL));
+            if pa != pb || a.class != b.class || a.status != b.status {
+                changes += 1;
+                println!(
+                    "{:<5} {:>9.4} → {:>9.4}  {:>3} → {:<3} {} → {}",
+                    gearscan::plan::lines::direction_of(a.chain),
+                    a.params.omega,
+                    b.params.omega,
+                    pa,
+                    pb,
+                    a.class.as_str(),
+                    b.class.as_str()
+                );
+            }
+        }
+    }
+    if changes == 0 {
+        println!("(none)");
+    }
+    println!(
+        "\nbifurcation: {} cases in {:.2} s ({:.0} cases/s); jumps {}, coexistence windows {}",
+        summary.cases,
+        summary.elapsed.as_secs_f64(),
+        summary.rate(),
+        r.jumps.len(),
+        r.windows.len()
+    );
+    println!("class:   {}", counts(&summary.by_class));
+    println!("tables (the strobe table is the diagram):");
+    for f in files {
+        println!("  {}", f.display());
+    }
+}
+
+/// One traced case: its steady state, the window, and the files.
+pub fn trace(r: &gearscan::jobs::trace::TraceResult, out: &Path) {
+    let c = &r.case;
+    let w = &r.window;
+    println!(
+        "ω = {}  status {}  class {}  period {}  x_rms {:.6}  regime {}",
+        c.params.omega, c.status, c.class, c.period, c.x_rms, c.regime
+    );
+    println!(
+        "trace: periods {}..{} ({} samples per period), {} rows, {} steps (+{} rejected), {} in {:.3} s",
+        w.first,
+        w.end,
+        w.per_period,
+        r.trace.points.len(),
+        r.trace.steps,
+        r.trace.rejected,
+        r.trace.status,
+        r.elapsed.as_secs_f64()
+    );
+    println!("tables in {}:", out.display());
+    for f in &r.files {
+        println!("  {}", f.display());
+    }
+}
+
+/// The figures `gearscan plot` wrote.
+pub fn plot(p: &gearscan::plot::Plotted) {
+    println!(
+        "plot: {} figures from tables {} → {}",
+        p.figures.len(),
+        p.tables.join(", "),
+        p.out.display()
+    );
+    for f in &p.figures {
+        let name = f
+            .path
+            .file_name()
+            .map_or(String::new(), |n| n.to_string_lossy().into_owned());
+        println!("  {name:<28} {}", f.what);
+    }
+}

@@ -1,0 +1,274 @@
+//! The state of a scan's output directory: which scenario it holds and which
+//! chunks are finished, kept consistent through crashes.
+//!
+//! `DIR/scenario.json` names the scenario and its fingerprint; each shard
+//! keeps its own `DIR/manifest-shard-III-of-NNN.json` listing its finished
+//! chunks, so shards on many machines can write into one directory without
+//! sharing a file. Every file here is written under a temporary name, synced
+//! and renamed into place, so after `kill -9` at any moment each file is
+//! either the old one or the new one.
+
+use std::collections::BTreeSet;
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::plan::scenario::Scenario;
+
+/// Name of the file naming the directory's scenario.
+pub const SCENARIO_FILE: &str = "scenario.json";
+
+/// A stable fingerprint of a scenario: FNV-1a (64 bit) of its JSON.
+pub fn fingerprint(s: &Scenario) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in s.to_json().bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// What `scenario.json` holds.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ScanInfo {
+    pub fingerprint: String,
+    /// Chunks of the whole scan (all shards).
+    pub chunks: usize,
+    /// Cases of the whole scan, before refinement.
+    pub cases: usize,
+    pub gearscan: String,
+    pub scenario: Scenario,
+}
+
+/// One shard's finished chunks.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Manifest {
+    pub fingerprint: String,
+    pub shard: usize,
+    pub shards: usize,
+    pub finished: BTreeSet<usize>,
+}
+
+/// Write `bytes` to `path` atomically: temporary name, sync, rename, sync
+/// the directory.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let fail = |e: std::io::Error| Error::Write {
+        path: path.into(),
+        why: e.to_string(),
+    };
+    let name = path
+        .file_name()
+        .map_or("file".into(), |n| n.to_string_lossy().into_owned());
+    // The pid keeps shards that start together off each other's temporaries.
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    let mut f = fs::File::create(&tmp).map_err(fail)?;
+    f.write_all(bytes).map_err(fail)?;
+    f.sync_all().map_err(fail)?;
+    drop(f);
+    fs::rename(&tmp, path).map_err(fail)?;
+    if let Some(dir) = path.parent() {
+        if let Ok(d) = fs::File::open(dir) {
+            let _ = d.sync_all();
+        }
+    }
+    Ok(())
+}
+
+fn manifest_path(dir: &Path, shard: usize, shards: usize) -> PathBuf {
+    dir.join(format!("manifest-shard-{shard:03}-of-{shards:03}.json"))
+}
+
+fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T> {
+    let text = fs::read_to_string(path).map_err(|e| Error::OutputDir {
+        path: path.into(),
+        why: format!("cannot be read: {e}"),
+    })?;
+    serde_json::from_str(&text).map_err(|e| Error::OutputDir {
+        path: path.into(),
+        why: format!("is not a gearscan file: {e}"),
+    })
+}
+
+/// The scenario a directory holds, if it is a scan directory.
+pub fn read_info(dir: &Path) -> Result<Option<ScanInfo>> {
+    let p = dir.join(SCENARIO_FILE);
+    if p.exists() {
+        read_json(&p).map(Some)
+    } else {
+        Ok(None)
+    }
+}
+
+/// Every shard manifest in `dir`.
+pub fn read_manifests(dir: &Path) -> Result<Vec<Manifest>> {
+    let mut out = Vec::new();
+    let Ok(entries) = fs::read_dir(dir) else {
+        return Ok(out);
+    };
+    let mut paths: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.starts_with("manifest-shard-") && n.ends_with(".json"))
+        })
+        .collect();
+    paths.sort();
+    for p in paths {
+        out.push(read_json(&p)?);
+    }
+    Ok(out)
+}
+
+/// How a run means to use its output directory.
+#[derive(Clone, Copy, Debug)]
+pub struct Open {
+    pub resume: bool,
+    pub shard: usize,
+    pub shards: usize,
+}
+
+/// An output directory opened for one shard of one scan.
+#[derive(Debug)]
+pub struct ScanDir {
+    pub dir: PathBuf,
+    pub info: ScanInfo,
+    /// Chunks finished by any shard before this run.
+    pub finished: BTreeSet<usize>,
+    manifest: Manifest,
+}
+
+/// Missing, or holding nothing but hidden files (temporaries of a shard
+/// starting at the same moment).
+fn is_empty_dir(dir: &Path) -> Result<bool> {
+    match fs::read_dir(dir) {
+        Ok(it) => Ok(it
+            .flatten()
+            .all(|e| e.file_name().to_string_lossy().starts_with('.'))),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(true),
+        Err(e) => Err(Error::OutputDir {
+            path: dir.into(),
+            why: format!("cannot be read: {e}"),
+        }),
+    }
+}
+
+impl ScanDir {
+    /// Open `dir` for `info`'s scan: a new or empty directory is set up; a
+    /// directory holding the same scan is continued where the mode allows
+    /// it; anything else is refused without touching it.
+    pub fn open(dir: &Path, info: ScanInfo, mode: Open) -> Result<Self> {
+        let refuse = |why: String| Error::OutputDir {
+            path: dir.into(),
+            why,
+        };
+        if dir.exists() && !dir.is_dir() {
+            return Err(refuse("is a file, not a directory".into()));
+        }
+        let mut finished = BTreeSet::new();
+        let mut own = Manifest {
+            fingerprint: info.fingerprint.clone(),
+            shard: mode.shard,
+            shards: mode.shards,
+            finished: BTreeSet::new(),
+        };
+        if is_empty_dir(dir)? {
+            fs::create_dir_all(dir).map_err(|e| refuse(format!("cannot be created: {e}")))?;
+            write_atomic(
+                &dir.join(SCENARIO_FILE),
+                serde_json::to_string_pretty(&info)
+                    .expect("serializes")
+                    .as_bytes(),
+            )
+            .map_err(|e| refuse(format!("is not writable: {e}")))?;
+        } else {
+            let Some(old) = read_info(dir)? else {
+                return Err(refuse(
+                    "exists, is not empty and holds no gearscan scan; choose a new --out".into(),
+                ));
+            };
+            if old.fingerprint != info.fingerprint {
+                return Err(refuse(format!(
+                    "holds a different scenario (`{}`, fingerprint {}; this one is {}); {}",
+                    old.scenario.name,
+                    old.fingerprint,
+                    info.fingerprint,
+                    if mode.resume {
+                        "resume it with the scenario it was started with"
+                    } else {
+                        "choose a new --out"
+                    }
+                )));
+            }
+            let manifests = read_manifests(dir)?;
+            for m in &manifests {
+                if m.fingerprint != info.fingerprint {
+                    return Err(refuse(format!(
+                        "has a manifest of another scenario (shard {}/{})",
+                        m.shard, m.shards
+                    )));
+                }
+                if m.shard == mode.shard && m.shards == mode.shards {
+                    own = m.clone();
+                }
+            }
+            let sharded = mode.shards > 1;
+            if !mode.resume && (!sharded || !own.finished.is_empty()) {
+                let done: BTreeSet<_> = manifests.iter().flat_map(|m| &m.finished).collect();
+                return Err(refuse(format!(
+                    "already holds this scan ({} of {} chunks done); add --resume to continue it, or choose a new --out",
+                    done.len(),
+                    old.chunks
+                )));
+            }
+            finished = manifests
+                .iter()
+                .flat_map(|m| m.finished.iter().copied())
+                .collect();
+        }
+        Ok(ScanDir {
+            dir: dir.into(),
+            info,
+            finished,
+            manifest: own,
+        })
+    }
+
+    /// Record chunk `id` as finished (after its files are in place).
+    pub fn finish(&mut self, id: usize) -> Result<()> {
+        self.manifest.finished.insert(id);
+        self.finished.insert(id);
+        let path = manifest_path(&self.dir, self.manifest.shard, self.manifest.shards);
+        let text = serde_json::to_string_pretty(&self.manifest).expect("serializes");
+        write_atomic(&path, text.as_bytes())
+    }
+}
+
+/// Progress of the scan in `dir`, from its manifests.
+pub struct Status {
+    pub info: ScanInfo,
+    pub manifests: Vec<Manifest>,
+    /// Chunks finished by any shard.
+    pub finished: BTreeSet<usize>,
+}
+
+/// Read the progress of the scan in `dir`.
+pub fn status(dir: &Path) -> Result<Status> {
+    let info = read_info(dir)?.ok_or_else(|| Error::OutputDir {
+        path: dir.into(),
+        why: "holds no gearscan scan (no scenario.json)".into(),
+    })?;
+    let manifests = read_manifests(dir)?;
+    let finished = manifests
+        .iter()
+        .flat_map(|m| m.finished.iter().copied())
+        .collect();
+    Ok(Status {
+        info,
+        manifests,
+        finished,
+    })
+}

@@ -1,0 +1,10 @@
+//! Input and output: scenario files and presets, the Parquet tables and the
+//! manifest of a result directory.
+
+pub mod manifest;
+pub mod parquet;
+#[cfg(test)]
+mod roundtrip;
+pub mod scenario_file;
+pub mod schema;
+pub mod table;

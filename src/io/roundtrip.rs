@@ -1,0 +1,379 @@
+//! Round trips through the Parquet writer and reader: what is written is
+//! read back, metadata included, and bad tables are refused.
+
+use std::fs::{self, File};
+use std::path::{Path, PathBuf};
+
+use arrow_array::{Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array};
+use arrow_schema::DataType;
+use parquet::file::metadata::KeyValue;
+
+use crate::engine::record::CaseRecord;
+use crate::engine::record::{Class, Regime, Status};
+use crate::error::Error;
+use crate::io::parquet::*;
+use crate::io::schema::cases::{write_cases, write_cases_with};
+use crate::io::schema::strobe::write_strobe;
+use crate::io::table::{Column, Metadata, Values};
+use crate::models::gear::Params;
+use crate::models::gear::{Form, Ste};
+use arrow_array::Array;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// A fresh, empty folder under the system temp dir, removed on drop.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new() -> Self {
+        static N: AtomicUsize = AtomicUsize::new(0);
+        let name = format!(
+            "gearscan-output-{}-{}",
+            std::process::id(),
+            N.fetch_add(1, Ordering::Relaxed)
+        );
+        let p = std::env::temp_dir().join(name);
+        let _ = fs::remove_dir_all(&p);
+        fs::create_dir_all(&p).unwrap();
+        TempDir(p)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = fs::remove_dir_all(&self.0);
+    }
+}
+
+fn meta(harmonics: usize) -> Metadata {
+    Metadata {
+        scenario_json: r#"{"name":"test","omega":[0.5,0.6]}"#.into(),
+        harmonics,
+        form: Form::Absolute.to_string(),
+        ste: Ste::Sine.to_string(),
+    }
+}
+
+/// A record whose numbers are all derived from `i`, so values can be checked.
+fn record(i: u64) -> CaseRecord<Params> {
+    let f = i as f64;
+    let mut params = Params {
+        omega: 0.5 + 0.1 * f,
+        ..Params::paper()
+    };
+    params.set("k_a2", 0.25 * f).unwrap();
+    CaseRecord {
+        chain: 10 + i,
+        index: i as u32,
+        params,
+        x_mean: 1.0 + f,
+        x_rms: 2.0 + f,
+        x_std: 3.0 + f,
+        x_min: -4.0 - f,
+        x_max: 5.0 + f,
+        regime: [Regime::NoImpact, Regime::DoubleSided, Regime::Unbounded][i as usize % 3],
+        impacts_per_period: 0.5 * f,
+        period: i as u32 + 1,
+        lyap_1: -0.01 * f,
+        lyap_2: f64::NAN,
+        lyap_sum_residual: 1e-9 * f,
+        class: [Class::Periodic, Class::Chaotic, Class::Unbounded][i as usize % 3],
+        status: [Status::Ok, Status::Ok, Status::Diverged][i as usize % 3],
+        transient: 100 + i as u32,
+        record: 64,
+        steps: 1000 * (i + 1),
+        rejected: 7 * i,
+        retaken: 3 * i,
+        evals: 6000 * (i + 1),
+        x_end: 0.125 * f,
+        v_end: -0.25 * f,
+        strobe: (0..i).map(|k| (k as f64, -(k as f64) - f)).collect(),
+    }
+}
+
+fn read(path: &Path) -> (RecordBatch, Vec<KeyValue>) {
+    let b = ParquetRecordBatchReaderBuilder::try_new(File::open(path).unwrap()).unwrap();
+    let kv = b
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .cloned()
+        .unwrap_or_default();
+    let mut batches: Vec<RecordBatch> = b.build().unwrap().map(|b| b.unwrap()).collect();
+    assert_eq!(batches.len(), 1, "small tables are one batch");
+    (batches.remove(0), kv)
+}
+
+fn names(b: &RecordBatch) -> Vec<String> {
+    b.schema()
+        .fields()
+        .iter()
+        .map(|f| f.name().clone())
+        .collect()
+}
+
+fn f64s(b: &RecordBatch, name: &str) -> Vec<f64> {
+    let c = b
+        .column_by_name(name)
+        .unwrap_or_else(|| panic!("column {name}"));
+    c.as_any()
+        .downcast_ref::<Float64Array>()
+        .unwrap()
+        .values()
+        .to_vec()
+}
+
+fn strs(b: &RecordBatch, name: &str) -> Vec<String> {
+    let c = b.column_by_name(name).unwrap();
+    let a = c.as_any().downcast_ref::<StringArray>().unwrap();
+    (0..a.len()).map(|i| a.value(i).to_string()).collect()
+}
+
+fn u64s(b: &RecordBatch, name: &str) -> Vec<u64> {
+    let c = b.column_by_name(name).unwrap();
+    c.as_any()
+        .downcast_ref::<UInt64Array>()
+        .unwrap()
+        .values()
+        .to_vec()
+}
+
+fn u32s(b: &RecordBatch, name: &str) -> Vec<u32> {
+    let c = b.column_by_name(name).unwrap();
+    c.as_any()
+        .downcast_ref::<UInt32Array>()
+        .unwrap()
+        .values()
+        .to_vec()
+}
+
+#[test]
+fn cases_round_trip() {
+    let dir = TempDir::new();
+    let recs: Vec<_> = (0..3).map(record).collect();
+    let path = write_cases(&dir.0, "chunk-000", &recs, &meta(2)).unwrap();
+    assert_eq!(path, dir.0.join("cases").join("chunk-000.parquet"));
+    // Only the finished file is left in the table folder.
+    let files: Vec<_> = fs::read_dir(dir.0.join("cases"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(files, ["chunk-000.parquet"]);
+
+    let (b, kv) = read(&path);
+    assert_eq!(b.num_rows(), 3);
+    let tail = "x_mean x_rms x_std x_min x_max regime impacts_per_period period lyap_1 \
+                lyap_2 lyap_sum_residual class status transient record steps rejected \
+                retaken evals x_end v_end";
+    let head = ["chain", "index", "form", "ste"].map(String::from);
+    let want: Vec<String> = (head.into_iter())
+        .chain(Params::names(2))
+        .chain(tail.split_whitespace().map(String::from))
+        .collect();
+    assert_eq!(names(&b), want);
+    let schema = b.schema();
+    for f in schema.fields() {
+        let want = match f.name().as_str() {
+            "chain" | "steps" | "rejected" | "retaken" | "evals" => DataType::UInt64,
+            "index" | "period" | "transient" | "record" => DataType::UInt32,
+            "form" | "ste" | "regime" | "class" | "status" => DataType::Utf8,
+            _ => DataType::Float64,
+        };
+        assert_eq!(f.data_type(), &want, "{}", f.name());
+    }
+
+    assert_eq!(u64s(&b, "chain"), [10, 11, 12]);
+    assert_eq!(u32s(&b, "index"), [0, 1, 2]);
+    assert_eq!(strs(&b, "form"), ["absolute"; 3]);
+    assert_eq!(strs(&b, "ste"), ["sine"; 3]);
+    assert_eq!(f64s(&b, "omega"), [0.5, 0.6, 0.7]);
+    assert_eq!(f64s(&b, "k_a2"), [0.0, 0.25, 0.5]);
+    assert_eq!(f64s(&b, "phi_k1"), [Params::paper().k[0].phase; 3]);
+    assert_eq!(f64s(&b, "n_p"), [10.0; 3]);
+    assert_eq!(f64s(&b, "x_min"), [-4.0, -5.0, -6.0]);
+    assert_eq!(
+        strs(&b, "regime"),
+        ["no_impact", "double_sided", "unbounded"]
+    );
+    assert_eq!(strs(&b, "class"), ["periodic", "chaotic", "unbounded"]);
+    assert_eq!(strs(&b, "status"), ["ok", "ok", "diverged"]);
+    assert_eq!(u32s(&b, "period"), [1, 2, 3]);
+    assert!(f64s(&b, "lyap_2").iter().all(|v| v.is_nan()));
+    assert_eq!(b.column_by_name("lyap_2").unwrap().null_count(), 0);
+    assert_eq!(u64s(&b, "steps"), [1000, 2000, 3000]);
+    assert_eq!(u64s(&b, "rejected"), [0, 7, 14]);
+    assert_eq!(u64s(&b, "retaken"), [0, 3, 6]);
+    assert_eq!(u64s(&b, "evals"), [6000, 12000, 18000]);
+    assert_eq!(f64s(&b, "v_end"), [0.0, -0.25, -0.5]);
+
+    let get = |k: &str| kv.iter().find(|e| e.key == k).and_then(|e| e.value.clone());
+    assert_eq!(
+        get("gearscan.scenario").as_deref(),
+        Some(meta(2).scenario_json.as_str())
+    );
+    let json: serde_json::Value = serde_json::from_str(&get("gearscan.scenario").unwrap()).unwrap();
+    assert_eq!(json["name"], "test");
+    assert_eq!(
+        get("gearscan.version").as_deref(),
+        Some(env!("CARGO_PKG_VERSION"))
+    );
+    assert!(get("gearscan.commit").is_some());
+    assert_eq!(
+        get("gearscan.lane_width"),
+        Some(crate::lanes::WIDTH.to_string())
+    );
+}
+
+#[test]
+fn strobe_round_trip() {
+    let dir = TempDir::new();
+    let recs: Vec<_> = (0..4).map(record).collect();
+    let path = write_strobe(&dir.0, "chunk-001", &recs, &meta(1)).unwrap();
+    let (b, kv) = read(&path);
+    // Records 0..4 hold 0, 1, 2, 3 samples.
+    assert_eq!(b.num_rows(), 6);
+    assert_eq!(names(&b), ["chain", "index", "omega", "k", "x", "v"]);
+    assert_eq!(u64s(&b, "chain"), [11, 12, 12, 13, 13, 13]);
+    assert_eq!(u32s(&b, "index"), [1, 2, 2, 3, 3, 3]);
+    assert_eq!(u32s(&b, "k"), [0, 0, 1, 0, 1, 2]);
+    assert_eq!(f64s(&b, "x"), [0.0, 0.0, 1.0, 0.0, 1.0, 2.0]);
+    assert_eq!(f64s(&b, "v"), [-1.0, -2.0, -3.0, -3.0, -4.0, -5.0]);
+    let omega = f64s(&b, "omega");
+    assert!((omega[0] - 0.6).abs() < 1e-15 && (omega[5] - 0.8).abs() < 1e-15);
+    assert!(kv.iter().any(|e| e.key == "gearscan.scenario"));
+}
+
+#[test]
+fn extra_columns_come_first() {
+    let dir = TempDir::new();
+    let recs: Vec<_> = (0..2).map(record).collect();
+    let extra = vec![
+        Column {
+            name: "line".into(),
+            values: Values::U64(vec![4, 5]),
+        },
+        Column {
+            name: "direction".into(),
+            values: Values::Str(vec!["up".into(), "down".into()]),
+        },
+    ];
+    let path = write_cases_with(&dir.0, "p", extra.clone(), &recs, &meta(2)).unwrap();
+    let (b, _) = read(&path);
+    assert_eq!(names(&b)[..3], ["line", "direction", "chain"]);
+    assert_eq!(u64s(&b, "line"), [4, 5]);
+    assert_eq!(strs(&b, "direction"), ["up", "down"]);
+
+    // One value short: refused, and nothing is left behind.
+    let mut short = extra;
+    short[0].values = Values::U64(vec![4]);
+    let e = write_cases_with(&dir.0, "q", short, &recs, &meta(2)).unwrap_err();
+    assert!(
+        e.to_string().contains("`line` has 1 values for 2 cases"),
+        "{e}"
+    );
+    assert!(!dir.0.join("cases/q.parquet").exists());
+    assert!(!dir.0.join("cases/.q.parquet.tmp").exists());
+}
+
+#[test]
+fn refuses_bad_tables() {
+    let dir = TempDir::new();
+    let recs = [record(1)];
+    for part in ["", ".hidden", "a/b", "..", "a\\b"] {
+        assert!(
+            write_cases(&dir.0, part, &recs, &meta(2)).is_err(),
+            "{part:?}"
+        );
+    }
+    // Harmonic 2 of k would be dropped by a table with one harmonic.
+    let e = write_cases(&dir.0, "p", &recs, &meta(1)).unwrap_err();
+    assert!(e.to_string().contains("2 harmonics"), "{e}");
+    let x = Column {
+        name: "x".into(),
+        values: Values::F64(vec![1.0]),
+    };
+    let twice = [x.clone(), x];
+    let e = write_table(&dir.0, "t", "p", &twice, &meta(1)).unwrap_err();
+    assert!(e.to_string().contains("appears twice"), "{e}");
+}
+
+#[test]
+fn rewriting_a_part_replaces_it() {
+    let dir = TempDir::new();
+    write_cases(&dir.0, "p", &[record(0), record(1)], &meta(2)).unwrap();
+    let path = write_cases(&dir.0, "p", &[record(2)], &meta(2)).unwrap();
+    let (b, _) = read(&path);
+    assert_eq!(u64s(&b, "chain"), [12]);
+}
+
+#[test]
+fn empty_tables_keep_their_schema() {
+    let dir = TempDir::new();
+    let path = write_strobe(&dir.0, "p", &[record(0)], &meta(1)).unwrap();
+    let b = ParquetRecordBatchReaderBuilder::try_new(File::open(path).unwrap()).unwrap();
+    assert_eq!(b.metadata().file_metadata().num_rows(), 0);
+    assert_eq!(b.schema().fields().len(), 6);
+}
+
+#[test]
+fn prepare_output_dir_creates_and_refuses() {
+    let dir = TempDir::new();
+    // Missing, with missing parents: created, and left empty.
+    let fresh = dir.0.join("a/b/out");
+    prepare_output_dir(&fresh).unwrap();
+    assert!(fresh.is_dir());
+    assert_eq!(fs::read_dir(&fresh).unwrap().count(), 0);
+    // Existing and empty: accepted.
+    prepare_output_dir(&fresh).unwrap();
+
+    fs::write(fresh.join("old.parquet"), b"x").unwrap();
+    let e = prepare_output_dir(&fresh).unwrap_err();
+    assert!(matches!(e, Error::OutputDir { .. }));
+    assert!(e.to_string().contains("not empty"), "{e}");
+
+    let file = dir.0.join("a/file");
+    fs::write(&file, b"x").unwrap();
+    let e = prepare_output_dir(&file).unwrap_err();
+    assert!(e.to_string().contains("not a directory"), "{e}");
+    let e = prepare_output_dir(&file.join("sub")).unwrap_err();
+    assert!(matches!(e, Error::OutputDir { .. }), "{e}");
+    assert!(!e.to_string().contains('\n'), "{e}");
+}
+
+/// Tables from one real tiny run, for trying `scripts/check_tables.py`:
+/// `GEARSCAN_SAMPLE_OUT=/tmp/gs_check cargo test --release --lib
+/// output::tests::sample_tables -- --ignored`.
+#[test]
+#[ignore = "writes sample tables for the Python scripts"]
+fn sample_tables() {
+    use crate::engine::batch::{Chain, Settings, collect};
+    use crate::models::gear::Gear;
+    let out = PathBuf::from(std::env::var("GEARSCAN_SAMPLE_OUT").unwrap_or("/tmp/gs_check".into()));
+    prepare_output_dir(&out).unwrap();
+    let chains: Vec<_> = (0..6)
+        .map(|i| Chain {
+            id: i,
+            points: vec![Params {
+                omega: 0.4 + 0.05 * i as f64,
+                ..Params::paper()
+            }],
+            start: None,
+        })
+        .collect();
+    let model = Gear::new(
+        Form::Relative,
+        Ste::Sine,
+        chains.iter().flat_map(|c| &c.points),
+    );
+    let recs = collect::<crate::lanes::Wide, _>(&model, &Settings::default(), &chains, 0);
+    let m = Metadata {
+        scenario_json: r#"{"name":"sample","omega":[0.4,0.65]}"#.into(),
+        harmonics: model.harmonics,
+        form: model.form.to_string(),
+        ste: model.ste.to_string(),
+    };
+    for (part, rs) in [("part-0", &recs[..3]), ("part-1", &recs[3..])] {
+        write_cases(&out, part, rs, &m).unwrap();
+        write_strobe(&out, part, rs, &m).unwrap();
+    }
+}

@@ -1,0 +1,481 @@
+//! Scenario files (TOML) and the built-in scenario presets.
+//!
+//! A file names a parameter preset, overrides any parameter, and describes a
+//! map of sweeps and the integration. Every field is optional except
+//! `sweep.omega` when a `[sweep]` table is given; unknown keys are errors
+//! that name the nearest valid key. See the README for every field.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::engine::batch::{Method, Periods, Settings};
+use crate::error::{Error, Result, nearest};
+use crate::models::gear::Params;
+use crate::plan::range::{Axis, Direction, Range};
+use crate::plan::scenario::{Scenario, Sweep};
+
+/// A range in a file: `"start:stop:count"`, one number, or a table.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+enum RangeValue {
+    Num(f64),
+    Text(String),
+    Table { start: f64, stop: f64, count: usize },
+}
+
+/// A number of periods or `"auto"`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+enum PeriodsValue {
+    Num(u32),
+    Text(String),
+}
+
+/// `refine = true | false | width`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+enum RefineValue {
+    On(bool),
+    Width(f64),
+}
+
+#[derive(Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    name: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    description: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    params: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    form: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ste: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    chunk_size: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    starts: Option<u32>,
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    set: BTreeMap<String, f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    start: Option<StartFile>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sweep: Option<SweepFile>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    integration: Option<IntegrationFile>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StartFile {
+    x0: f64,
+    #[serde(default)]
+    v0: f64,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepFile {
+    omega: RangeValue,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    line: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    values: Option<RangeValue>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    direction: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    refine: Option<RefineValue>,
+}
+
+#[derive(Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct IntegrationFile {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    integrator: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rtol: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    atol: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    steps_per_period: Option<u32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    transient: Option<PeriodsValue>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    record: Option<PeriodsValue>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    lyapunov: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    period_tol: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_period: Option<u32>,
+    /// Crossing-aware DP5 (see [`crate::engine::crossing`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    crossings: Option<bool>,
+}
+
+/// Default refinement width of jumps in ω.
+pub const REFINE_WIDTH: f64 = 1e-4;
+
+fn range(name: &str, v: &RangeValue) -> Result<Range> {
+    match v {
+        RangeValue::Num(x) => {
+            let r = Range::single(*x);
+            r.check(name)?;
+            Ok(r)
+        }
+        RangeValue::Text(t) => Range::parse(name, t),
+        &RangeValue::Table { start, stop, count } => {
+            let r = Range { start, stop, count };
+            r.check(name)?;
+            Ok(r)
+        }
+    }
+}
+
+fn periods(name: &str, v: &PeriodsValue) -> Result<Periods> {
+    match v {
+        PeriodsValue::Num(n) => Ok(Periods::Fixed(*n)),
+        PeriodsValue::Text(t) if t == "auto" => Ok(Periods::Auto),
+        PeriodsValue::Text(t) => Err(Error::Parse {
+            name: name.into(),
+            text: t.clone(),
+            why: "expected a whole number of periods or \"auto\"".into(),
+        }),
+    }
+}
+
+impl File {
+    fn into_scenario(self) -> Result<Scenario> {
+        let mut s = Scenario::from_preset(self.params.as_deref().unwrap_or("paper"))?;
+        if let Some(n) = self.name {
+            s.name = n;
+        }
+        if let Some(f) = &self.form {
+            s.form = f.parse()?;
+        }
+        if let Some(t) = &self.ste {
+            s.ste = t.parse()?;
+        }
+        s.chunk_size = self.chunk_size;
+        s.starts = self.starts.unwrap_or(0);
+        for (k, v) in &self.set {
+            s.params.set(k, *v)?;
+        }
+        if let Some(st) = self.start {
+            s.start = Some((st.x0, st.v0));
+        }
+        if let Some(i) = self.integration {
+            let (rtol, atol) = match s.settings.method {
+                Method::Dp54 { rtol, atol } => (rtol, atol),
+                Method::Rk4 { .. } => (1e-8, 1e-8),
+            };
+            s.settings.method = match i.integrator.as_deref().unwrap_or("dp54") {
+                "dp54" => Method::Dp54 {
+                    rtol: i.rtol.unwrap_or(rtol),
+                    atol: i.atol.unwrap_or(atol),
+                },
+                "rk4" => Method::Rk4 {
+                    steps_per_period: i.steps_per_period.unwrap_or(256),
+                },
+                other => {
+                    return Err(Error::Parse {
+                        name: "integration.integrator".into(),
+                        text: other.into(),
+                        why: "expected dp54 or rk4".into(),
+                    });
+                }
+            };
+            if let Some(p) = &i.transient {
+                s.settings.transient = periods("integration.transient", p)?;
+            }
+            if let Some(p) = &i.record {
+                s.settings.record = periods("integration.record", p)?;
+            }
+            if let Some(l) = i.lyapunov {
+                s.settings.lyapunov = l;
+            }
+            if let Some(t) = i.period_tol {
+                s.settings.period_rtol = t;
+            }
+            if let Some(m) = i.max_period {
+                s.settings.max_period = m;
+            }
+            if let Some(c) = i.crossings {
+                s.settings.crossings = c;
+            }
+        }
+        if let Some(sw) = self.sweep {
+            let line = match (sw.line, sw.values) {
+                (Some(name), Some(v)) => {
+                    let r = range(&name, &v)?;
+                    Some(Axis { name, range: r })
+                }
+                (None, None) => None,
+                _ => {
+                    return Err(Error::InvalidValue {
+                        name: "sweep.line".into(),
+                        value: "incomplete".into(),
+                        why: "`line` (a parameter name) and `values` (its range) go together"
+                            .into(),
+                    });
+                }
+            };
+            if let Some(a) = &line {
+                if a.name == "omega" {
+                    return Err(Error::InvalidValue {
+                        name: "sweep.line".into(),
+                        value: "omega".into(),
+                        why: "ω is the swept parameter; lines run across another one".into(),
+                    });
+                }
+                s.params.get(&a.name)?;
+            }
+            s.sweep = Some(Sweep {
+                omega: range("sweep.omega", &sw.omega)?,
+                line,
+                direction: sw.direction.as_deref().unwrap_or("both").parse()?,
+                refine: match sw.refine {
+                    None | Some(RefineValue::On(true)) => Some(REFINE_WIDTH),
+                    Some(RefineValue::On(false)) => None,
+                    Some(RefineValue::Width(w)) => Some(w),
+                },
+            });
+        }
+        Ok(s)
+    }
+
+    fn from_scenario(s: &Scenario, description: Option<&str>) -> File {
+        let base = Params::preset(&s.preset).unwrap_or_else(|_| Params::paper());
+        let set = Params::names(s.params.harmonics())
+            .into_iter()
+            .filter_map(|n| {
+                let v = s.params.get(&n).ok()?;
+                (base.get(&n).ok() != Some(v) || n == "omega").then_some((n, v))
+            })
+            .collect();
+        let num = |p: Periods| match p {
+            Periods::Auto => PeriodsValue::Text("auto".into()),
+            Periods::Fixed(n) => PeriodsValue::Num(n),
+        };
+        let text = |r: &Range| RangeValue::Text(format!("{}:{}:{}", r.start, r.stop, r.count));
+        let (integrator, rtol, atol, spp) = match s.settings.method {
+            Method::Dp54 { rtol, atol } => ("dp54", Some(rtol), Some(atol), None),
+            Method::Rk4 { steps_per_period } => ("rk4", None, None, Some(steps_per_period)),
+        };
+        File {
+            name: Some(s.name.clone()),
+            description: description.map(str::to_string),
+            params: Some(s.preset.clone()),
+            form: Some(s.form.to_string()),
+            ste: Some(s.ste.to_string()),
+            chunk_size: s.chunk_size,
+            starts: (s.starts > 0).then_some(s.starts),
+            set,
+            start: s.start.map(|(x0, v0)| StartFile { x0, v0 }),
+            sweep: s.sweep.as_ref().map(|sw| SweepFile {
+                omega: text(&sw.omega),
+                line: sw.line.as_ref().map(|a| a.name.clone()),
+                values: sw.line.as_ref().map(|a| text(&a.range)),
+                direction: Some(
+                    match sw.direction {
+                        Direction::Up => "up",
+                        Direction::Down => "down",
+                        Direction::Both => "both",
+                    }
+                    .into(),
+                ),
+                refine: Some(sw.refine.map_or(RefineValue::On(false), RefineValue::Width)),
+            }),
+            integration: Some(IntegrationFile {
+                integrator: Some(integrator.into()),
+                rtol,
+                atol,
+                steps_per_period: spp,
+                transient: Some(num(s.settings.transient)),
+                record: Some(num(s.settings.record)),
+                lyapunov: Some(s.settings.lyapunov),
+                period_tol: Some(s.settings.period_rtol),
+                max_period: Some(s.settings.max_period),
+                // Written only when not the default, so older files read alike.
+                crossings: (s.settings.crossings != Settings::default().crossings)
+                    .then_some(s.settings.crossings),
+            }),
+        }
+    }
+}
+
+/// One line from a TOML error: its message, its line number, and for an
+/// unknown key the nearest valid one.
+fn toml_error(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().trim().replace('\n', " ");
+    let at = e
+        .span()
+        .map(|sp| {
+            format!(
+                "line {}: ",
+                text[..sp.start.min(text.len())].lines().count().max(1)
+            )
+        })
+        .unwrap_or_default();
+    let hint = msg
+        .strip_prefix("unknown field `")
+        .and_then(|rest| rest.split_once('`'))
+        .map(|(key, rest)| {
+            let known: Vec<&str> = rest.split('`').skip(1).step_by(2).collect();
+            nearest(key, known)
+        })
+        .unwrap_or_default();
+    format!("{at}{msg}{hint}")
+}
+
+/// Read a scenario from TOML text (`path` names it in messages).
+pub fn parse(text: &str, path: &Path) -> Result<Scenario> {
+    let file: File = toml::from_str(text).map_err(|e| Error::Scenario {
+        path: path.into(),
+        why: toml_error(text, &e),
+    })?;
+    let named = file.name.is_some();
+    let mut s = file.into_scenario().map_err(|e| Error::Scenario {
+        path: path.into(),
+        why: e.to_string(),
+    })?;
+    if !named {
+        s.name = path
+            .file_stem()
+            .map_or("scenario".into(), |n| n.to_string_lossy().into_owned());
+    }
+    Ok(s)
+}
+
+/// Read a scenario file.
+pub fn load(path: &Path) -> Result<Scenario> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::Scenario {
+        path: path.into(),
+        why: format!("cannot read: {e}"),
+    })?;
+    parse(&text, path)
+}
+
+/// A scenario as an editable TOML file.
+pub fn to_toml(s: &Scenario, description: Option<&str>) -> String {
+    let body = toml::to_string_pretty(&File::from_scenario(s, description))
+        .expect("a scenario file serializes");
+    format!("# gearscan scenario: edit and run with `gearscan scan FILE`.\n{body}")
+}
+
+/// The built-in scenario presets: (name, description).
+pub const PRESETS: [(&str, &str); 8] = [
+    (
+        "default",
+        "paper-light; ω ∈ [0.6, 1] across the coexistence window and the chaotic band, eight loads f_p = 0.141 … 0.211 around 0.171, both directions",
+    ),
+    (
+        "paper",
+        "MODEL.md's defaults (f_p = 2), one sweep over ω ∈ [0.01, 1]",
+    ),
+    (
+        "paper-light",
+        "paper with f_p = 0.171 (mean load 0.3), one sweep over ω ∈ [0.01, 1]",
+    ),
+    (
+        "fig4a",
+        "seed paper Fig. 4(a): relative form, sine STE, f_p = 2, ω ∈ [0.01, 1]",
+    ),
+    (
+        "fig4b",
+        "seed paper Fig. 4(b): the same in the absolute form",
+    ),
+    (
+        "fig5",
+        "seed paper Fig. 5: loads f_p = 1 and 3, ω ∈ [0.01, 1]",
+    ),
+    (
+        "fig6",
+        "seed paper Fig. 6: parabolic STE (a = 10.1, the sine STE's peak-to-peak), absolute form, ω ∈ [0.01, 2]",
+    ),
+    (
+        "fig7",
+        "seed paper Fig. 7: bifurcation diagram at f_p = 1 (the strobe table), ω ∈ [0.01, 1]",
+    ),
+];
+
+/// A built-in scenario by name (see [`PRESETS`]).
+pub fn preset(name: &str) -> Result<Scenario> {
+    let sweep = |omega: &str, line: Option<(&str, &str)>| -> Result<Sweep> {
+        Ok(Sweep {
+            omega: Range::parse("omega", omega)?,
+            line: match line {
+                Some((n, r)) => Some(Axis {
+                    name: n.into(),
+                    range: Range::parse(n, r)?,
+                }),
+                None => None,
+            },
+            direction: Direction::Both,
+            refine: Some(REFINE_WIDTH),
+        })
+    };
+    let full = "0.01:1:199";
+    let (params, s) = match name {
+        "default" => (
+            "paper-light",
+            sweep("0.6:1:401", Some(("f_p", "0.141:0.211:8")))?,
+        ),
+        "paper" | "fig4a" | "fig4b" => ("paper", sweep(full, None)?),
+        "paper-light" => ("paper-light", sweep(full, None)?),
+        "fig5" => ("paper", sweep(full, Some(("f_p", "1:3:2")))?),
+        "fig6" => ("paper", sweep("0.01:2:399", None)?),
+        "fig7" => ("paper", sweep(full, None)?),
+        _ => {
+            return Err(Error::UnknownPreset {
+                name: name.into(),
+                known: PRESETS.map(|p| p.0).join(", "),
+            });
+        }
+    };
+    let mut sc = Scenario::from_preset(params)?;
+    sc.name = name.into();
+    sc.sweep = Some(s);
+    match name {
+        "fig4b" => sc.form = crate::models::gear::Form::Absolute,
+        "fig6" => {
+            sc.ste = crate::models::gear::Ste::Parabolic;
+            sc.form = crate::models::gear::Form::Absolute;
+            sc.params.a = 10.1;
+        }
+        "fig7" => sc.params.f_p = 1.0,
+        _ => {}
+    }
+    Ok(sc)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_preset_round_trips_through_toml() {
+        for (name, desc) in PRESETS {
+            let s = preset(name).unwrap();
+            s.validate(false).unwrap();
+            let text = to_toml(&s, Some(desc));
+            let back = parse(&text, Path::new("x.toml")).unwrap();
+            assert_eq!(back, s, "{name}:\n{text}");
+        }
+    }
+
+    #[test]
+    fn unknown_keys_name_the_nearest() {
+        let e = parse("[integration]\nrtoll = 1e-6\n", Path::new("s.toml")).unwrap_err();
+        let m = e.to_string();
+        assert!(m.contains("did you mean `rtol`"), "{m}");
+        assert!(!m.contains('\n'), "{m}");
+        let e = parse("[sweep]\nomega = \"0.1:0.5:0\"\n", Path::new("s.toml")).unwrap_err();
+        assert!(e.to_string().contains("at least one point"), "{e}");
+        assert!(parse("[set]\nk_b1 = 1\n", Path::new("s.toml")).is_err());
+        assert!(parse("form = 3\n", Path::new("s.toml")).is_err());
+    }
+}

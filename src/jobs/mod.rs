@@ -1,0 +1,274 @@
+//! Jobs: a checked scenario planned, run and written — what the commands do,
+//! as library calls. Runs that write files go through [`crate::jobs::scan`]
+//! (chunked, resumable, shardable); this module holds the pieces they share.
+
+pub mod basin;
+pub mod scan;
+pub mod trace;
+pub mod zoo;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use crate::analysis::starts::StartRow;
+use crate::analysis::sweep::SweepResult;
+use crate::engine::batch::{self, Chain};
+use crate::engine::record::CaseRecord;
+use crate::error::Result;
+use crate::io::parquet;
+use crate::io::schema::{self};
+use crate::io::table::{Column, Metadata, Values};
+use crate::models::gear::{Gear, Params};
+use crate::plan;
+use crate::plan::scenario::Scenario;
+
+/// The gear model of a scenario, able to hold every case's harmonics.
+pub fn model(s: &Scenario) -> Gear {
+    Gear {
+        form: s.form,
+        ste: s.ste,
+        harmonics: plan::harmonics(s).max(1),
+    }
+}
+
+/// One case: the scenario's parameters from its initial state.
+pub fn point(s: &Scenario) -> CaseRecord<Params> {
+    let chains = [Chain {
+        id: 0,
+        points: vec![s.params.clone()],
+        start: s.start,
+    }];
+    batch::collect::<crate::lanes::Wide, _>(&model(s), &s.settings, &chains, 1)
+        .pop()
+        .expect("one chain gives one record")
+}
+
+/// What a grid, sweep or scan reports.
+#[derive(Clone, Debug, Default)]
+pub struct Summary {
+    pub cases: usize,
+    pub elapsed: Duration,
+    pub by_status: BTreeMap<&'static str, usize>,
+    pub by_class: BTreeMap<&'static str, usize>,
+    pub by_regime: BTreeMap<&'static str, usize>,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+    /// Accepted and rejected steps over all cases.
+    pub steps: u64,
+    pub rejected: u64,
+    /// Extra cases run from the starts (`--starts`), not counted in `cases`.
+    pub starts: usize,
+}
+
+impl Summary {
+    /// Count one record.
+    pub fn add<P>(&mut self, r: &CaseRecord<P>) {
+        self.cases += 1;
+        *self.by_status.entry(r.status.as_str()).or_default() += 1;
+        *self.by_class.entry(r.class.as_str()).or_default() += 1;
+        *self.by_regime.entry(r.regime.as_str()).or_default() += 1;
+        self.steps += r.steps;
+        self.rejected += r.rejected;
+    }
+
+    /// Cases per second of wall time.
+    pub fn rate(&self) -> f64 {
+        (self.cases + self.starts) as f64 / self.elapsed.as_secs_f64().max(1e-9)
+    }
+}
+
+/// The metadata every file of a scenario's run carries.
+pub fn metadata(s: &Scenario) -> Metadata {
+    Metadata {
+        scenario_json: s.to_json(),
+        harmonics: plan::harmonics(s).max(1),
+        form: s.form.to_string(),
+        ste: s.ste.to_string(),
+    }
+}
+
+/// What a sweep scenario asks beyond its sweeps.
+pub fn analysis(s: &Scenario) -> crate::analysis::sweep::Analysis {
+    crate::analysis::sweep::Analysis {
+        refine: s.sweep.as_ref().and_then(|sw| sw.refine),
+        starts: s.starts,
+    }
+}
+
+/// Run a sweep scenario in memory (nothing written).
+pub fn sweep(s: &Scenario, threads: usize) -> (SweepResult<Params>, Summary) {
+    let start = Instant::now();
+    let lines = plan::sweep_lines(s);
+    let sw = s.sweep.as_ref().expect("a sweep scenario");
+    let result = crate::analysis::sweep::run(
+        &model(s),
+        &s.settings,
+        &lines,
+        sw.direction,
+        analysis(s),
+        threads,
+    );
+    let mut summary = Summary {
+        starts: result.starts.len(),
+        ..Summary::default()
+    };
+    result.records.iter().for_each(|r| summary.add(r));
+    summary.elapsed = start.elapsed();
+    (result, summary)
+}
+
+/// Write one part of a sweep map's tables `cases`, `strobe`, `jumps`,
+/// `windows` (and `starts`, if the scenario has starts); returns the files.
+pub fn write_sweep_part(
+    dir: &Path,
+    part: &str,
+    s: &Scenario,
+    r: &SweepResult<Params>,
+) -> Result<Vec<PathBuf>> {
+    let meta = metadata(s);
+    let line_name = s
+        .sweep
+        .as_ref()
+        .and_then(|sw| sw.line.as_ref())
+        .map_or("", |a| a.name.as_str());
+    let records = &r.records;
+    let mut strobe = crate::io::schema::line_columns(records, |r| r.strobe.len());
+    strobe.extend(schema::strobe::strobe_columns(records));
+    let mut cases = crate::io::schema::line_columns(records, |_| 1);
+    cases.extend(attractor_columns(s, &r.attractors));
+    let mut files = vec![
+        schema::cases::write_cases_with(dir, part, cases, records, &meta)?,
+        parquet::write_table(dir, schema::strobe::TABLE, part, &strobe, &meta)?,
+        parquet::write_table(
+            dir,
+            schema::jumps::TABLE,
+            part,
+            &crate::io::schema::jumps::jumps_columns(&r.jumps, line_name),
+            &meta,
+        )?,
+        parquet::write_table(
+            dir,
+            schema::windows::TABLE,
+            part,
+            &crate::io::schema::windows::windows_columns(&r.windows, line_name),
+            &meta,
+        )?,
+    ];
+    if s.starts > 0 {
+        files.push(write_starts(dir, part, &r.starts, "line", true, &meta)?);
+    }
+    Ok(files)
+}
+
+/// The `attractors` and `label` columns of the cases of a scenario with
+/// starts (none without).
+fn attractor_columns(s: &Scenario, per_record: &[(u32, i64)]) -> Vec<Column> {
+    if s.starts == 0 {
+        return Vec::new();
+    }
+    vec![
+        Column {
+            name: "attractors".into(),
+            values: Values::U32(per_record.iter().map(|a| a.0).collect()),
+        },
+        Column {
+            name: "label".into(),
+            values: Values::I64(per_record.iter().map(|a| a.1).collect()),
+        },
+    ]
+}
+
+/// Write the `starts` table: key columns, then the case columns of each
+/// start's record (without its internal chain numbering).
+fn write_starts(
+    dir: &Path,
+    part: &str,
+    rows: &[StartRow<Params>],
+    group: &str,
+    with_point: bool,
+    meta: &Metadata,
+) -> Result<PathBuf> {
+    let records: Vec<CaseRecord<Params>> = rows.iter().map(|r| r.found.record.clone()).collect();
+    let mut cols = crate::io::schema::starts::key_columns(rows, group, with_point);
+    cols.extend(
+        schema::cases::cases_columns(&records, meta)?
+            .into_iter()
+            .filter(|c| c.name != "chain" && c.name != "index"),
+    );
+    parquet::write_table(dir, crate::io::schema::starts::TABLE, part, &cols, meta)
+}
+
+/// Write one part of a grid's tables `cases`, `strobe` (and `starts`, with
+/// `found` holding one entry per record); returns the files.
+pub fn write_grid_part(
+    dir: &Path,
+    part: &str,
+    s: &Scenario,
+    records: &[CaseRecord<Params>],
+    found: &[crate::analysis::starts::Found<Params>],
+) -> Result<Vec<PathBuf>> {
+    let meta = metadata(s);
+    let per_record: Vec<(u32, i64)> = found
+        .iter()
+        .map(|f| (f.attractors, f.anchor_labels[0]))
+        .collect();
+    let mut files = vec![
+        schema::cases::write_cases_with(
+            dir,
+            part,
+            attractor_columns(s, &per_record),
+            records,
+            &meta,
+        )?,
+        schema::strobe::write_strobe(dir, part, records, &meta)?,
+    ];
+    if s.starts > 0 {
+        let keys: Vec<(u64, u32)> = records.iter().map(|r| (r.chain, 0)).collect();
+        let rows = crate::analysis::starts::rows(&keys, found);
+        files.push(write_starts(dir, part, &rows, "case", false, &meta)?);
+    }
+    Ok(files)
+}
+
+/// Time a small sample of the scenario's cases (every lane of every thread
+/// busy once); returns (cases, seconds).
+pub fn calibrate(s: &Scenario, threads: usize) -> (usize, f64) {
+    let threads = if threads == 0 {
+        rayon::current_num_threads()
+    } else {
+        threads
+    };
+    let n = (threads * crate::lanes::WIDTH).min(s.cases().max(1));
+    let all: Vec<Params> = match &s.sweep {
+        Some(_) => plan::sweep_lines(s)
+            .into_iter()
+            .flat_map(|l| l.points)
+            .collect(),
+        None => Vec::new(),
+    };
+    let total = if s.sweep.is_some() {
+        all.len()
+    } else {
+        s.cases()
+    };
+    let chains: Vec<Chain<Params>> = (0..n)
+        .map(|k| {
+            // Spread the sample evenly over the cases.
+            let i = k * total / n;
+            let p = if s.sweep.is_some() {
+                all[i].clone()
+            } else {
+                plan::grid_case(s, i)
+            };
+            Chain {
+                id: k as u64,
+                points: vec![p],
+                start: s.start,
+            }
+        })
+        .collect();
+    let t = Instant::now();
+    batch::collect::<crate::lanes::Wide, _>(&model(s), &s.settings, &chains, threads);
+    (n, t.elapsed().as_secs_f64())
+}

@@ -1,0 +1,346 @@
+//! Chunked runs into an output directory: resumable, shardable, interruptible.
+//!
+//! A scenario's work is cut into chunks ([`crate::plan::chunks`]: lines of a
+//! sweep map, or cases of a grid) whose ids depend only on the scenario.
+//! Chunks run in waves large enough to keep every lane of every thread busy;
+//! each finished chunk is written as its own Parquet files
+//! (`DIR/<table>/chunk-NNNNNN.parquet`, under temporary names, then renamed)
+//! and only then listed in the shard's manifest ([`crate::io::manifest`]). Memory
+//! is bounded by a wave, not by the scan. A run skips the chunks listed as
+//! finished (`resume`), takes only every n-th chunk (`shard i/n`), and when
+//! `stop` is set discards the chunks in flight, so the directory always holds
+//! whole chunks and a consistent manifest.
+
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::sync::Mutex;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use crate::analysis::sweep::{self, JumpRow, WindowRow};
+use crate::engine::batch::{Chain, run_until};
+use crate::engine::record::CaseRecord;
+use crate::error::Result;
+use crate::io::manifest::{Open, ScanDir, ScanInfo, fingerprint};
+use crate::io::schema;
+use crate::jobs::{self, Summary};
+use crate::lanes::WIDTH;
+use crate::models::gear::Params;
+use crate::plan;
+use crate::plan::lines::{self, Line};
+use crate::plan::scenario::Scenario;
+
+/// Something a run reports while it works.
+#[derive(Clone, Copy, Debug)]
+pub enum Event {
+    /// The plan of this run: cases and chunks to do, and those already done.
+    Planned {
+        cases: usize,
+        chunks: usize,
+        skipped_chunks: usize,
+        total_chunks: usize,
+    },
+    /// One more case finished.
+    Case,
+    /// A chunk's files are in place and in the manifest.
+    Chunk { id: usize },
+}
+
+/// How to run.
+pub struct Options<'a> {
+    /// Worker threads (0: all cores).
+    pub threads: usize,
+    /// Continue a scan in its directory, skipping finished chunks.
+    pub resume: bool,
+    /// This run's shard `(i, n)`: chunks with `id % n == i`.
+    pub shard: (usize, usize),
+    /// Set from outside (a signal) to stop at the next check.
+    pub stop: &'a AtomicBool,
+    pub progress: &'a (dyn Fn(Event) + Sync),
+}
+
+/// What a run did.
+#[derive(Debug, Default)]
+pub struct Outcome {
+    pub summary: Summary,
+    /// Jumps and windows of the chunks written by this run.
+    pub jumps: Vec<JumpRow>,
+    pub windows: Vec<WindowRow>,
+    pub refine_cases: usize,
+    pub chunks_written: usize,
+    /// Chunks finished by any shard, including this run's.
+    pub chunks_finished: usize,
+    pub chunks_total: usize,
+    /// The run stopped early (`stop` was set).
+    pub interrupted: bool,
+}
+
+/// The file part name of chunk `id`.
+pub fn part(id: usize) -> String {
+    format!("chunk-{id:06}")
+}
+
+/// The tables each chunk of `s` writes.
+fn tables(s: &Scenario) -> Vec<&'static str> {
+    let mut t = vec!["cases", "strobe"];
+    if s.sweep.is_some() {
+        t.extend([schema::jumps::TABLE, "windows"]);
+    }
+    if s.starts > 0 {
+        t.push(crate::io::schema::starts::TABLE);
+    }
+    t
+}
+
+fn chunk_files_exist(dir: &Path, s: &Scenario, id: usize) -> bool {
+    tables(s)
+        .iter()
+        .all(|t| dir.join(t).join(format!("{}.parquet", part(id))).is_file())
+}
+
+/// Run the scenario's chunks of this shard into `dir`.
+pub fn run(s: &Scenario, dir: &Path, o: &Options) -> Result<Outcome> {
+    let start = Instant::now();
+    let chunks = plan::chunks(s);
+    let info = ScanInfo {
+        fingerprint: fingerprint(s),
+        chunks: chunks.len(),
+        cases: s.cases(),
+        gearscan: env!("CARGO_PKG_VERSION").into(),
+        scenario: s.clone(),
+    };
+    let (shard, shards) = o.shard;
+    let mut sd = ScanDir::open(
+        dir,
+        info,
+        Open {
+            resume: o.resume,
+            shard,
+            shards,
+        },
+    )?;
+    let mine: Vec<usize> = (0..chunks.len()).filter(|c| c % shards == shard).collect();
+    let todo: Vec<usize> = mine
+        .iter()
+        .copied()
+        .filter(|&c| !(sd.finished.contains(&c) && chunk_files_exist(dir, s, c)))
+        .collect();
+    // A killed run may have left a chunk's file under its temporary name;
+    // only this run redoes that chunk, so only it may clear it.
+    for &c in &todo {
+        for t in tables(s) {
+            let _ = std::fs::remove_file(dir.join(t).join(format!(".{}.parquet.tmp", part(c))));
+        }
+    }
+    let lines = plan::sweep_lines(s);
+    let chains_of = |c: usize| -> Vec<Chain<Params>> {
+        match &s.sweep {
+            Some(sw) => lines::chains(&lines[chunks[c].clone()], sw.direction),
+            None => plan::grid_chunk_chains(s, chunks[c].clone()),
+        }
+    };
+    let cases_of = |c: usize| -> usize {
+        let n: usize = chains_of(c).iter().map(|ch| ch.points.len()).sum();
+        // A sweep's up- and down-case at one ω share their starts.
+        let points = match &s.sweep {
+            Some(sw) if sw.direction == crate::plan::range::Direction::Both => n / 2,
+            _ => n,
+        };
+        n + points * s.starts as usize
+    };
+    (o.progress)(Event::Planned {
+        cases: todo.iter().map(|&c| cases_of(c)).sum(),
+        chunks: todo.len(),
+        skipped_chunks: mine.len() - todo.len(),
+        total_chunks: chunks.len(),
+    });
+    let model = jobs::model(s);
+    let threads = if o.threads == 0 {
+        rayon::current_num_threads()
+    } else {
+        o.threads
+    };
+    // Enough chains per wave to refill every lane of every thread once.
+    let target = 2 * threads * WIDTH;
+    let mut out = Outcome {
+        chunks_total: chunks.len(),
+        ..Outcome::default()
+    };
+    let mut next = 0;
+    while next < todo.len() {
+        let mut wave = Vec::new();
+        let mut chains = Vec::new();
+        while next < todo.len() && (wave.is_empty() || chains.len() < target) {
+            chains.extend(chains_of(todo[next]));
+            wave.push(todo[next]);
+            next += 1;
+        }
+        let got = Mutex::new(Vec::new());
+        let done = run_until::<crate::lanes::Wide, _>(
+            &model,
+            &s.settings,
+            &chains,
+            o.threads,
+            &|r| {
+                got.lock().expect("no panic holds the lock").push(r);
+                (o.progress)(Event::Case);
+            },
+            o.stop,
+        );
+        if !done {
+            out.interrupted = true;
+            break;
+        }
+        let mut records = got.into_inner().expect("no panic holds the lock");
+        records.sort_by_key(|r| (r.chain, r.index));
+        let written = match &s.sweep {
+            Some(_) => {
+                let wave_lines: Vec<Line<Params>> = wave
+                    .iter()
+                    .flat_map(|&c| lines[chunks[c].clone()].iter().cloned())
+                    .collect();
+                let Some(r) = sweep::analyse(
+                    &model,
+                    &s.settings,
+                    &wave_lines,
+                    records,
+                    jobs::analysis(s),
+                    o.threads,
+                    o.stop,
+                    &|| (o.progress)(Event::Case),
+                ) else {
+                    out.interrupted = true;
+                    break;
+                };
+                out.refine_cases += r.refine_cases;
+                write_sweep_wave(s, &mut sd, &wave, &chunks, r, &mut out, o)?
+            }
+            None => {
+                let found = if s.starts > 0 {
+                    let points: Vec<crate::analysis::starts::Point<Params>> = records
+                        .iter()
+                        .map(|r| crate::analysis::starts::Point {
+                            params: r.params.clone(),
+                            anchors: vec![r],
+                        })
+                        .collect();
+                    let Some(f) = crate::analysis::starts::run(
+                        &model,
+                        &s.settings,
+                        &points,
+                        s.starts,
+                        o.threads,
+                        o.stop,
+                        &|| (o.progress)(Event::Case),
+                    ) else {
+                        out.interrupted = true;
+                        break;
+                    };
+                    f
+                } else {
+                    Vec::new()
+                };
+                write_grid_wave(s, &mut sd, &wave, &chunks, (records, found), &mut out, o)?
+            }
+        };
+        out.chunks_written += written;
+    }
+    out.chunks_finished = sd.finished.len();
+    out.summary.elapsed = start.elapsed();
+    Ok(out)
+}
+
+fn in_lines(chain: u64, lines: &std::ops::Range<usize>) -> bool {
+    lines.contains(&((chain / 2) as usize))
+}
+
+fn write_sweep_wave(
+    s: &Scenario,
+    sd: &mut ScanDir,
+    wave: &[usize],
+    chunks: &[std::ops::Range<usize>],
+    r: sweep::SweepResult<Params>,
+    out: &mut Outcome,
+    o: &Options,
+) -> Result<usize> {
+    for &c in wave {
+        let lr = &chunks[c];
+        let mine = |x: &CaseRecord<Params>| in_lines(x.chain, lr);
+        let piece = sweep::SweepResult {
+            records: r.records.iter().filter(|x| mine(x)).cloned().collect(),
+            attractors: r
+                .records
+                .iter()
+                .zip(&r.attractors)
+                .filter(|(x, _)| mine(x))
+                .map(|(_, a)| *a)
+                .collect(),
+            jumps: r
+                .jumps
+                .iter()
+                .filter(|j| lr.contains(&(j.line as usize)))
+                .cloned()
+                .collect(),
+            windows: r
+                .windows
+                .iter()
+                .filter(|w| lr.contains(&(w.line as usize)))
+                .cloned()
+                .collect(),
+            starts: r
+                .starts
+                .iter()
+                .filter(|st| lr.contains(&(st.group as usize)))
+                .cloned()
+                .collect(),
+            refine_cases: 0,
+        };
+        let files = jobs::write_sweep_part(&sd.dir, &part(c), s, &piece)?;
+        sd.finish(c)?;
+        piece.records.iter().for_each(|x| out.summary.add(x));
+        out.summary.starts += piece.starts.len();
+        out.summary.files.extend(files);
+        out.jumps.extend(piece.jumps);
+        out.windows.extend(piece.windows);
+        (o.progress)(Event::Chunk { id: c });
+    }
+    Ok(wave.len())
+}
+
+fn write_grid_wave(
+    s: &Scenario,
+    sd: &mut ScanDir,
+    wave: &[usize],
+    chunks: &[std::ops::Range<usize>],
+    (records, found): (
+        Vec<CaseRecord<Params>>,
+        Vec<crate::analysis::starts::Found<Params>>,
+    ),
+    out: &mut Outcome,
+    o: &Options,
+) -> Result<usize> {
+    for &c in wave {
+        let cr = &chunks[c];
+        let keep: Vec<usize> = (0..records.len())
+            .filter(|&i| cr.contains(&(records[i].chain as usize)))
+            .collect();
+        let mine: Vec<CaseRecord<Params>> = keep.iter().map(|&i| records[i].clone()).collect();
+        let mine_found: Vec<crate::analysis::starts::Found<Params>> = if found.is_empty() {
+            Vec::new()
+        } else {
+            keep.iter().map(|&i| found[i].clone()).collect()
+        };
+        let files = jobs::write_grid_part(&sd.dir, &part(c), s, &mine, &mine_found)?;
+        sd.finish(c)?;
+        mine.iter().for_each(|x| out.summary.add(x));
+        out.summary.starts += mine_found.iter().map(|f| f.starts.len()).sum::<usize>();
+        out.summary.files.extend(files);
+        (o.progress)(Event::Chunk { id: c });
+    }
+    Ok(wave.len())
+}
+
+/// Chunks of shard `(i, n)` among `total`.
+pub fn shard_chunks(total: usize, (i, n): (usize, usize)) -> BTreeSet<usize> {
+    (0..total).filter(|c| c % n == i).collect()
+}

@@ -1,0 +1,239 @@
+//! `gearscan trace`: one case of a scenario, densely sampled over a window
+//! of periods, written as the tables `trace`, `strobe` and `cases`.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use crate::engine::batch::{self, Chain, Periods, Settings};
+use crate::engine::oscillator::Oscillator;
+use crate::engine::record::{CaseRecord, Status};
+use crate::engine::trace::{Trace, trace};
+use crate::error::{Error, Result};
+use crate::io::{parquet, schema};
+use crate::jobs;
+use crate::models::gear::Params;
+use crate::plan::scenario::Scenario;
+
+/// Most rows one trace may have (periods × per-period).
+pub const MAX_ROWS: usize = 50_000_000;
+
+/// Which periods to trace and how finely.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Window {
+    /// First traced period, counted from the end of the transient (0: the
+    /// first recorded period).
+    pub first: u32,
+    /// One past the last traced period.
+    pub end: u32,
+    /// Samples per period.
+    pub per_period: u32,
+}
+
+impl Window {
+    /// Parse `A:B` (periods A..B) with `per_period` samples each, checking it.
+    pub fn parse(periods: &str, per_period: u32) -> Result<Self> {
+        let err = |why: &str| Error::Parse {
+            name: "--periods".into(),
+            text: periods.into(),
+            why: why.into(),
+        };
+        let (a, b) = periods
+            .split_once(':')
+            .ok_or_else(|| err("expected FIRST:END, e.g. 0:10"))?;
+        let num = |s: &str| {
+            s.trim()
+                .parse::<u32>()
+                .map_err(|_| err("periods are whole numbers"))
+        };
+        let w = Window {
+            first: num(a)?,
+            end: num(b)?,
+            per_period,
+        };
+        w.check()?;
+        Ok(w)
+    }
+
+    /// Check the window's shape and size.
+    pub fn check(&self) -> Result<()> {
+        let bad = |name: &str, value: String, why: &str| {
+            Err(Error::InvalidValue {
+                name: name.into(),
+                value,
+                why: why.into(),
+            })
+        };
+        if self.end <= self.first {
+            return bad(
+                "--periods",
+                format!("{}:{}", self.first, self.end),
+                "the end must be after the first period",
+            );
+        }
+        if self.per_period == 0 {
+            return bad("--per-period", "0".into(), "at least one sample per period");
+        }
+        let rows = (self.end - self.first) as usize * self.per_period as usize;
+        if rows > MAX_ROWS {
+            return Err(Error::TooLarge {
+                what: "the number of trace rows".into(),
+                size: rows,
+                limit: MAX_ROWS,
+            });
+        }
+        Ok(())
+    }
+
+    /// Number of traced periods.
+    pub fn periods(&self) -> u32 {
+        self.end - self.first
+    }
+}
+
+/// What `gearscan trace` computed.
+#[derive(Clone, Debug)]
+pub struct TraceResult {
+    /// The case as the lane integrator ran it (transient, then at least
+    /// `window.end` recorded periods): its strobe samples `first..end` are
+    /// the `strobe` table.
+    pub case: CaseRecord<Params>,
+    pub trace: Trace,
+    pub window: Window,
+    pub files: Vec<PathBuf>,
+    pub elapsed: Duration,
+}
+
+/// Trace one case of a gear scenario over `window` and write the tables
+/// `trace`, `strobe` and `cases` into `out` (which must be new or empty).
+///
+/// The case is first run by the lane integrator as every command runs it
+/// (the scenario's transient n_T, then max(n_S, `window.end`) recorded
+/// periods): that gives the `cases` row and the strobe samples. The trace
+/// then starts from the lane state at the start of period `window.first`
+/// (strobe sample `first − 1`, or for `first = 0` the end of the
+/// transient, from a second lane run n_T periods long), so the trace at
+/// each period end repeats the strobe sample there up to the integration
+/// error. If the lane case did not end `ok` the trace starts from the
+/// case's initial state and integrates through the transient itself.
+///
+/// `trace` columns: `t` (time since the window's start), `period` (k,
+/// counted like the strobe samples from the end of the transient), `phase`
+/// ∈ [0, 1), `x`, `xd` (x′), `y`, `yd` (y = x + e, the absolute
+/// displacement, and y′), `e` (the STE), `contact` ([`contact`]). Rows
+/// `per_period` per period plus the window's end point (period `end`,
+/// phase 0); the strobe sample `k` is the row with period `k + 1` and phase
+/// 0. `strobe` columns as everywhere (`chain, index, omega, k, x, v`) for
+/// `k ∈ [first, end)`.
+pub fn job(s: &Scenario, window: Window, out: &Path) -> Result<TraceResult> {
+    window.check()?;
+    parquet::prepare_output_dir(out)?;
+    let begin = Instant::now();
+    let p = s.params.clone();
+    let m = jobs::model(s);
+    let (n_t, n_s) = s.settings.periods(p.omega);
+    let lane_settings = Settings {
+        transient: Periods::Fixed(n_t),
+        record: Periods::Fixed(n_s.max(window.end)),
+        ..s.settings.clone()
+    };
+    let one = |settings: &Settings| {
+        let chains = [Chain {
+            id: 0,
+            points: vec![p.clone()],
+            start: s.start,
+        }];
+        batch::collect::<crate::lanes::Wide, _>(&m, settings, &chains, 1)
+            .pop()
+            .expect("one chain gives one record")
+    };
+    let case = one(&lane_settings);
+    let origin = s.start.unwrap_or_else(|| m.rest(&p));
+    let ok = case.status == Status::Ok;
+    let (start, skip) = match (ok, window.first, n_t) {
+        (true, a @ 1.., _) => (case.strobe[a as usize - 1], 0),
+        (_, 0, 0) => (origin, 0),
+        (true, 0, _) => {
+            let lead = one(&Settings {
+                transient: Periods::Fixed(n_t - 1),
+                record: Periods::Fixed(1),
+                ..s.settings.clone()
+            });
+            if lead.status == Status::Ok {
+                ((lead.x_end, lead.v_end), 0)
+            } else {
+                (origin, n_t)
+            }
+        }
+        (false, a, _) => (origin, n_t + a),
+    };
+    let trace = trace(
+        &m,
+        &p,
+        &s.settings,
+        start,
+        skip,
+        window.periods(),
+        window.per_period,
+    );
+    let meta = jobs::metadata(s);
+    let ste: Vec<(f64, f64)> = trace
+        .points
+        .iter()
+        .map(|q| m.ste_value(&p, q.tau))
+        .collect();
+    let part = "part-00000";
+    let columns = schema::trace::columns(&trace.points, window.first, &ste);
+    let mut files = vec![parquet::write_table(
+        out,
+        schema::trace::TABLE,
+        part,
+        &columns,
+        &meta,
+    )?];
+    let lo = (window.first as usize).min(case.strobe.len());
+    let hi = (window.end as usize).min(case.strobe.len());
+    let strobe = schema::strobe::samples_columns(&case, p.omega, lo as u32, &case.strobe[lo..hi]);
+    files.push(parquet::write_table(
+        out,
+        schema::strobe::TABLE,
+        part,
+        &strobe,
+        &meta,
+    )?);
+    files.push(schema::cases::write_cases(
+        out,
+        part,
+        std::slice::from_ref(&case),
+        &meta,
+    )?);
+    Ok(TraceResult {
+        case,
+        trace,
+        window,
+        files,
+        elapsed: begin.elapsed(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn windows_parse_and_refuse_nonsense() {
+        let w = Window::parse("2:5", 10).unwrap();
+        assert_eq!((w.first, w.end, w.periods()), (2, 5, 3));
+        for bad in ["5:2", "3:3", "a:b", "3", "-1:2"] {
+            assert!(Window::parse(bad, 10).is_err(), "{bad}");
+        }
+        assert!(Window::parse("0:2", 0).is_err());
+        assert_eq!(
+            [
+                schema::trace::contact(-1.0),
+                schema::trace::contact(0.3),
+                schema::trace::contact(1.0)
+            ],
+            ["back", "free", "drive"]
+        );
+    }
+}

@@ -1,0 +1,631 @@
+//! The gear-pair model of `MODEL.md`: parameters named by its symbols, the two
+//! STE shapes, both equations of motion, written once over [`Real`].
+//!
+//! Relative form (state x, x′): `x″ + D x′ + K f(x) = F − e″`.
+//! Absolute form (state y = x + e, y′): `y″ + D y′ + K f(y − e) = F + D e′`.
+//! With the parabolic STE the relative form needs the velocity jump
+//! `Δx′ = −4π a ω / N_p²` at each mesh-cycle boundary, which falls at τ = T/2
+//! (see [`crate::engine::oscillator`]); the absolute form needs nothing special.
+
+use std::f64::consts::PI;
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use crate::engine::oscillator::{Eval, Oscillator};
+use crate::error::{Error, Result, nearest};
+use crate::lanes::Real;
+
+/// Which equation of motion is integrated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Hash)]
+#[serde(rename_all = "lowercase")]
+pub enum Form {
+    /// The seed paper's Eq. 8, state (x, x′).
+    Relative,
+    /// The seed paper's Eq. 17, state (y, y′) with y = x + e.
+    Absolute,
+}
+
+/// The static transmission error shape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Hash)]
+#[serde(rename_all = "lowercase")]
+pub enum Ste {
+    /// `e = e_0 + Σ e_rj cos(jωt + φ_rj)`.
+    Sine,
+    /// `e = −a s²`, s the pinion angle from the middle of the mesh cycle.
+    Parabolic,
+}
+
+macro_rules! text_enum {
+    ($t:ty, $what:expr, $($v:ident => $s:expr),+) => {
+        impl fmt::Display for $t {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(match self { $(Self::$v => $s),+ })
+            }
+        }
+        impl FromStr for $t {
+            type Err = Error;
+            fn from_str(s: &str) -> Result<Self> {
+                match s { $($s => Ok(Self::$v),)+
+                    _ => Err(Error::Parse { name: $what.into(), text: s.into(),
+                        why: format!("expected one of: {}", [$($s),+].join(", ")) }) }
+            }
+        }
+    };
+}
+text_enum!(Form, "form", Relative => "relative", Absolute => "absolute");
+text_enum!(Ste, "ste", Sine => "sine", Parabolic => "parabolic");
+
+/// One harmonic `amp · cos(jωt + phase)` of a fluctuating quantity.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct Harmonic {
+    pub amp: f64,
+    pub phase: f64,
+}
+
+/// One case of the gear model: every parameter of MODEL.md, with ω.
+///
+/// Harmonic `j` of λ_p, λ_g, k and the sine STE is element `j − 1` of the
+/// vectors; parameters are read and written by MODEL.md's names
+/// ([`Params::get`], [`Params::set`]): `lambda_pa1`, `phi_p1`, `k_a2`, ….
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Params {
+    pub omega: f64,
+    pub xi: f64,
+    pub eta: f64,
+    pub f_p: f64,
+    pub lambda_p: Vec<Harmonic>,
+    pub lambda_g: Vec<Harmonic>,
+    pub k: Vec<Harmonic>,
+    pub e_0: f64,
+    pub e_r: Vec<Harmonic>,
+    pub a: f64,
+    pub n_p: f64,
+}
+
+/// Names of the built-in parameter presets.
+pub const PRESETS: [&str; 2] = ["paper", "paper-light"];
+
+/// The four harmonic families: (amplitude prefix, phase prefix).
+const FAMILIES: [(&str, &str); 4] = [
+    ("lambda_pa", "phi_p"),
+    ("lambda_ga", "phi_g"),
+    ("k_a", "phi_k"),
+    ("e_r", "phi_r"),
+];
+const SCALARS: [&str; 7] = ["omega", "xi", "eta", "f_p", "e_0", "a", "n_p"];
+
+impl Params {
+    /// MODEL.md's defaults (the `paper` preset) at ω = 0.5.
+    pub fn paper() -> Self {
+        let h = |amp, phase| vec![Harmonic { amp, phase }];
+        Params {
+            omega: 0.5,
+            xi: 0.03,
+            eta: 0.75,
+            f_p: 2.0,
+            lambda_p: h(0.01, 0.0),
+            lambda_g: h(0.01, 0.0),
+            k: h(0.5, -4.0 * PI / 5.0),
+            e_0: 0.0,
+            e_r: h(0.5, 0.0),
+            a: 10.0,
+            n_p: 10.0,
+        }
+    }
+
+    /// A named preset (see [`PRESETS`]).
+    pub fn preset(name: &str) -> Result<Self> {
+        match name {
+            "paper" => Ok(Self::paper()),
+            // MODEL.md: the interesting dynamics is at mean load F̄ ≈ 0.3.
+            "paper-light" => Ok(Params {
+                f_p: 0.171,
+                ..Self::paper()
+            }),
+            _ => Err(Error::UnknownPreset {
+                name: name.into(),
+                known: PRESETS.join(", "),
+            }),
+        }
+    }
+
+    /// Highest harmonic index present in any family.
+    pub fn harmonics(&self) -> usize {
+        [&self.lambda_p, &self.lambda_g, &self.k, &self.e_r]
+            .iter()
+            .map(|v| v.len())
+            .max()
+            .unwrap_or(0)
+    }
+
+    fn family(&self, f: usize) -> &Vec<Harmonic> {
+        [&self.lambda_p, &self.lambda_g, &self.k, &self.e_r][f]
+    }
+
+    fn family_mut(&mut self, f: usize) -> &mut Vec<Harmonic> {
+        match f {
+            0 => &mut self.lambda_p,
+            1 => &mut self.lambda_g,
+            2 => &mut self.k,
+            _ => &mut self.e_r,
+        }
+    }
+
+    /// Parameter names in column order, harmonics up to `harmonics`.
+    pub fn names(harmonics: usize) -> Vec<String> {
+        let mut v: Vec<String> = SCALARS[..4].iter().map(|s| s.to_string()).collect();
+        for j in 1..=harmonics.max(1) {
+            for (amp, ph) in FAMILIES {
+                v.push(format!("{amp}{j}"));
+                v.push(format!("{ph}{j}"));
+            }
+        }
+        v.extend(SCALARS[4..].iter().map(|s| s.to_string()));
+        v
+    }
+
+    /// Split `lambda_pa2` into (family 0, amplitude, harmonic 2).
+    fn parse_harmonic(name: &str) -> Option<(usize, bool, usize)> {
+        for (f, (amp, ph)) in FAMILIES.iter().enumerate() {
+            for (prefix, is_amp) in [(amp, true), (ph, false)] {
+                if let Some(rest) = name.strip_prefix(prefix) {
+                    if let Ok(j) = rest.parse::<usize>() {
+                        if (1..=64).contains(&j) && !rest.starts_with('0') {
+                            return Some((f, is_amp, j));
+                        }
+                    }
+                }
+            }
+        }
+        None
+    }
+
+    /// The value of a parameter by its MODEL.md name.
+    pub fn get(&self, name: &str) -> Result<f64> {
+        let v = match name {
+            "omega" => self.omega,
+            "xi" => self.xi,
+            "eta" => self.eta,
+            "f_p" => self.f_p,
+            "e_0" => self.e_0,
+            "a" => self.a,
+            "n_p" => self.n_p,
+            _ => {
+                let (f, is_amp, j) = Self::parse_harmonic(name).ok_or_else(|| unknown(name))?;
+                let h = self.family(f).get(j - 1).copied().unwrap_or_default();
+                if is_amp { h.amp } else { h.phase }
+            }
+        };
+        Ok(v)
+    }
+
+    /// Set a parameter by its MODEL.md name, checking the value.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<()> {
+        check_value(name, value)?;
+        match name {
+            "omega" => self.omega = value,
+            "xi" => self.xi = value,
+            "eta" => self.eta = value,
+            "f_p" => self.f_p = value,
+            "e_0" => self.e_0 = value,
+            "a" => self.a = value,
+            "n_p" => self.n_p = value,
+            _ => {
+                let (f, is_amp, j) = Self::parse_harmonic(name).ok_or_else(|| unknown(name))?;
+                let fam = self.family_mut(f);
+                if fam.len() < j {
+                    fam.resize(j, Harmonic::default());
+                }
+                if is_amp {
+                    fam[j - 1].amp = value
+                } else {
+                    fam[j - 1].phase = value
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Check every parameter (see [`Params::set`] for the rules).
+    pub fn validate(&self) -> Result<()> {
+        for name in Self::names(self.harmonics()) {
+            check_value(&name, self.get(&name)?)?;
+        }
+        Ok(())
+    }
+
+    /// Mean load F̄ = f_p (1 + η) (the constant part of F).
+    pub fn mean_load(&self) -> f64 {
+        self.f_p * (1.0 + self.eta)
+    }
+}
+
+fn unknown(name: &str) -> Error {
+    let known = Params::names(1);
+    Error::UnknownParameter {
+        name: name.into(),
+        hint: nearest(name, known.iter().map(|s| s.as_str())),
+    }
+}
+
+fn check_value(name: &str, value: f64) -> Result<()> {
+    let bad = |why: &str| {
+        Err(Error::InvalidValue {
+            name: name.into(),
+            value: value.to_string(),
+            why: why.into(),
+        })
+    };
+    if !value.is_finite() {
+        return bad("must be a finite number");
+    }
+    match name {
+        "omega" if value <= 0.0 => bad("the mesh frequency must be > 0"),
+        "xi" if value < 0.0 => bad("the damping ratio must be >= 0"),
+        "eta" if value < 0.0 => bad("the inertia ratio must be >= 0"),
+        "n_p" if value <= 0.0 => bad("the tooth number must be > 0"),
+        "omega" if value > 1e3 => bad("the mesh frequency must be <= 1000"),
+        _ => Ok(()),
+    }
+}
+
+/// The gear model in one form with one STE shape, as an [`Oscillator`].
+#[derive(Clone, Copy, Debug)]
+pub struct Gear {
+    pub form: Form,
+    pub ste: Ste,
+    /// Harmonics carried by every lane (the maximum over the run's cases).
+    pub harmonics: usize,
+}
+
+/// One harmonic's amplitude split into `A cos φ` and `A sin φ`, lane-wise,
+/// so `A cos(jθ + φ) = c·cos jθ − s·sin jθ` needs no per-stage trigonometry.
+#[derive(Clone, Copy, Debug)]
+pub struct HarmLanes<R> {
+    pub pc: R,
+    pub ps: R,
+    pub gc: R,
+    pub gs: R,
+    pub kc: R,
+    pub ks: R,
+    pub ec: R,
+    pub es: R,
+}
+
+/// The gear parameters of a batch of lanes, pre-combined for the right-hand side.
+#[derive(Clone, Debug)]
+pub struct GearLanes<R> {
+    pub omega: R,
+    pub two_xi: R,
+    pub eta: R,
+    pub inv_1p_eta: R,
+    pub f_p: R,
+    pub e_0: R,
+    /// `−a` (parabolic STE).
+    pub neg_a: R,
+    /// ω / N_p: s = (ω/N_p) τ.
+    pub w_np: R,
+    /// Harmonic 1, then 2, 3, … (Chebyshev recurrence on cos θ, sin θ).
+    pub h: Vec<HarmLanes<R>>,
+}
+
+impl Gear {
+    /// A gear model able to hold the harmonics of all `cases`.
+    pub fn new<'a>(form: Form, ste: Ste, cases: impl IntoIterator<Item = &'a Params>) -> Self {
+        let harmonics = cases.into_iter().map(Params::harmonics).max().unwrap_or(1);
+        Gear {
+            form,
+            ste,
+            harmonics: harmonics.max(1),
+        }
+    }
+
+    /// The STE e and e′ of case `p` at in-period time τ ∈ [−T/2, T/2] (τ = 0
+    /// at the strobe times), for outputs such as [`crate::engine::trace`]: the sine
+    /// STE's Fourier sum, or the parabolic `e = −a s²` with `s = ωτ/N_p`
+    /// (at τ = T/2 its e′ is the value before the mesh-cycle jump, at −T/2
+    /// the one after). Scalar; the integrator uses the lane version.
+    pub fn ste_value(&self, p: &Params, tau: f64) -> (f64, f64) {
+        match self.ste {
+            Ste::Parabolic => {
+                let w_np = p.omega / p.n_p;
+                let s = w_np * tau;
+                (-p.a * s * s, -2.0 * p.a * w_np * s)
+            }
+            Ste::Sine => p
+                .e_r
+                .iter()
+                .enumerate()
+                .fold((p.e_0, 0.0), |(e, ed), (j, h)| {
+                    let jw = (j + 1) as f64 * p.omega;
+                    let th = jw * tau + h.phase;
+                    (e + h.amp * th.cos(), ed - jw * h.amp * th.sin())
+                }),
+        }
+    }
+
+    /// The right-hand side with the dead zone `dz` (value and slope).
+    #[inline(always)]
+    fn eval_with<R: Real>(
+        &self,
+        l: &GearLanes<R>,
+        tau: R,
+        y: R,
+        v: R,
+        dz: impl Fn(R) -> (R, R),
+    ) -> Eval<R> {
+        let one = R::splat(1.0);
+        // One sin_cos per evaluation; |ωτ| ≤ π keeps the reduction exact.
+        let (s1, c1) = (l.omega * tau).sin_cos();
+        let h1 = &l.h[0];
+        let mut lp = one + h1.pc * c1 - h1.ps * s1;
+        let mut lg = one + h1.gc * c1 - h1.gs * s1;
+        let mut k = one + h1.kc * c1 - h1.ks * s1;
+        // Sine STE sums: Σ A cos(jθ+φ), Σ j A sin(jθ+φ), Σ j² A cos(jθ+φ).
+        let mut osc = h1.ec * c1 - h1.es * s1;
+        let mut sin_sum = h1.ec * s1 + h1.es * c1;
+        let mut cos2_sum = osc;
+        if self.harmonics > 1 {
+            // cos jθ, sin jθ by the Chebyshev recurrence, no trigonometry.
+            let two_c = R::splat(2.0) * c1;
+            let (mut cp, mut sp, mut c, mut s) = (one, R::splat(0.0), c1, s1);
+            for j in 1..self.harmonics {
+                (cp, sp, c, s) = (c, s, two_c * c - cp, two_c * s - sp);
+                let h = &l.h[j];
+                lp += h.pc * c - h.ps * s;
+                lg += h.gc * c - h.gs * s;
+                k += h.kc * c - h.ks * s;
+                if self.ste == Ste::Sine {
+                    let jj = R::splat((j + 1) as f64);
+                    let o = h.ec * c - h.es * s;
+                    osc += o;
+                    sin_sum += jj * (h.ec * s + h.es * c);
+                    cos2_sum += jj * jj * o;
+                }
+            }
+        }
+        let (e, ed, edd) = match self.ste {
+            Ste::Parabolic => {
+                let s = l.w_np * tau;
+                let two_na_w = R::splat(2.0) * l.neg_a * l.w_np;
+                (l.neg_a * s * s, two_na_w * s, two_na_w * l.w_np)
+            }
+            Ste::Sine => (
+                l.e_0 + osc,
+                -(l.omega * sin_sum),
+                -(l.omega * l.omega * cos2_sum),
+            ),
+        };
+        let lam = lp.mul_add(lp, l.eta * lg * lg);
+        let d = l.two_xi * lam;
+        let kk = lam * k * l.inv_1p_eta;
+        let f = l.f_p * l.eta.mul_add(lg, lp);
+        match self.form {
+            Form::Relative => {
+                let (fx, dfx) = dz(y);
+                let acc = f - edd - d * v - kk * fx;
+                Eval {
+                    acc,
+                    dacc_dy: -kk * dfx,
+                    dacc_dv: -d,
+                    x: y,
+                    xd: v,
+                    xdd: acc,
+                }
+            }
+            Form::Absolute => {
+                let x = y - e;
+                let (fx, dfx) = dz(x);
+                let acc = d.mul_add(ed - v, f) - kk * fx;
+                Eval {
+                    acc,
+                    dacc_dy: -kk * dfx,
+                    dacc_dv: -d,
+                    x,
+                    xd: v - ed,
+                    xdd: acc - edd,
+                }
+            }
+        }
+    }
+}
+
+/// Dead zone of half-width 1: f(u) = u − clamp(u, −1, 1), and f′(u).
+#[inline(always)]
+pub fn dead_zone<R: Real>(u: R) -> (R, R) {
+    let one = R::splat(1.0);
+    let f = u - u.min(one).max(-one);
+    let df = R::select(u.abs().gt(one), one, R::splat(0.0));
+    (f, df)
+}
+
+/// The dead zone's smooth branch of contact mode m ∈ {−1, 0, +1}, continued
+/// past its edges: f_m(u) = |m|·u − m, f_m′(u) = |m|.
+#[inline(always)]
+pub fn dead_zone_mode<R: Real>(u: R, m: R) -> (R, R) {
+    let slope = m.abs();
+    (slope.mul_add(u, -m), slope)
+}
+
+impl Oscillator for Gear {
+    type Params = Params;
+    type Lanes<R: Real> = GearLanes<R>;
+
+    fn new_lanes<R: Real>(&self) -> GearLanes<R> {
+        let z = R::splat(0.0);
+        let mut l = GearLanes {
+            omega: R::splat(1.0),
+            two_xi: z,
+            eta: z,
+            inv_1p_eta: R::splat(1.0),
+            f_p: z,
+            e_0: z,
+            neg_a: z,
+            w_np: z,
+            h: vec![
+                HarmLanes {
+                    pc: z,
+                    ps: z,
+                    gc: z,
+                    gs: z,
+                    kc: z,
+                    ks: z,
+                    ec: z,
+                    es: z
+                };
+                self.harmonics
+            ],
+        };
+        let p = Params::paper();
+        for i in 0..R::LANES {
+            self.load(&mut l, i, &p);
+        }
+        l
+    }
+
+    fn load<R: Real>(&self, l: &mut GearLanes<R>, i: usize, p: &Params) {
+        let set = |r: &mut R, v: f64| *r = r.with_lane(i, v);
+        set(&mut l.omega, p.omega);
+        set(&mut l.two_xi, 2.0 * p.xi);
+        set(&mut l.eta, p.eta);
+        set(&mut l.inv_1p_eta, 1.0 / (1.0 + p.eta));
+        set(&mut l.f_p, p.f_p);
+        set(&mut l.e_0, p.e_0);
+        set(&mut l.neg_a, -p.a);
+        set(&mut l.w_np, p.omega / p.n_p);
+        for (j, h) in l.h.iter_mut().enumerate() {
+            let get = |v: &Vec<Harmonic>| v.get(j).copied().unwrap_or_default();
+            let split = |h: Harmonic| (h.amp * h.phase.cos(), h.amp * h.phase.sin());
+            let (pc, ps) = split(get(&p.lambda_p));
+            let (gc, gs) = split(get(&p.lambda_g));
+            let (kc, ks) = split(get(&p.k));
+            let (ec, es) = split(get(&p.e_r));
+            for (r, v) in [
+                (&mut h.pc, pc),
+                (&mut h.ps, ps),
+                (&mut h.gc, gc),
+                (&mut h.gs, gs),
+                (&mut h.kc, kc),
+                (&mut h.ks, ks),
+                (&mut h.ec, ec),
+                (&mut h.es, es),
+            ] {
+                set(r, v);
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn eval<R: Real>(&self, l: &GearLanes<R>, tau: R, y: R, v: R) -> Eval<R> {
+        self.eval_with(l, tau, y, v, dead_zone)
+    }
+
+    fn switching(&self) -> bool {
+        true
+    }
+
+    #[inline(always)]
+    fn eval_mode<R: Real>(&self, l: &GearLanes<R>, tau: R, y: R, v: R, mode: R) -> Eval<R> {
+        self.eval_with(l, tau, y, v, |u| dead_zone_mode(u, mode))
+    }
+
+    fn omega(&self, p: &Params) -> f64 {
+        p.omega
+    }
+
+    fn with_omega(&self, p: &Params, omega: f64) -> Params {
+        Params { omega, ..p.clone() }
+    }
+
+    fn half_jump(&self, p: &Params) -> Option<f64> {
+        (self.form == Form::Relative && self.ste == Ste::Parabolic)
+            .then(|| -4.0 * PI * p.a * p.omega / (p.n_p * p.n_p))
+    }
+
+    fn to_state(&self, p: &Params, x: f64, v: f64) -> (f64, f64) {
+        match (self.form, self.ste) {
+            (Form::Relative, _) | (Form::Absolute, Ste::Parabolic) => (x, v),
+            (Form::Absolute, Ste::Sine) => {
+                // e(0) and e′(0) of the sine STE.
+                let (e, ed) = p
+                    .e_r
+                    .iter()
+                    .enumerate()
+                    .fold((p.e_0, 0.0), |(e, ed), (j, h)| {
+                        let jw = (j + 1) as f64 * p.omega;
+                        (e + h.amp * h.phase.cos(), ed - jw * h.amp * h.phase.sin())
+                    });
+                (x + e, v + ed)
+            }
+        }
+    }
+
+    fn rest(&self, p: &Params) -> (f64, f64) {
+        // Static deflection under the mean load with unit mean stiffness.
+        let load = p.mean_load();
+        let x = if load > 0.0 {
+            1.0 + load
+        } else if load < 0.0 {
+            -1.0 + load
+        } else {
+            0.0
+        };
+        (x, 0.0)
+    }
+
+    fn mean_trace(&self, p: &Params) -> f64 {
+        let msq = |v: &Vec<Harmonic>| 1.0 + v.iter().map(|h| 0.5 * h.amp * h.amp).sum::<f64>();
+        -2.0 * p.xi * (msq(&p.lambda_p) + p.eta * msq(&p.lambda_g))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip() {
+        let mut p = Params::paper();
+        for (i, n) in Params::names(2).iter().enumerate() {
+            p.set(n, 0.001 * (i + 1) as f64).unwrap();
+            assert_eq!(p.get(n).unwrap(), 0.001 * (i + 1) as f64, "{n}");
+        }
+        assert_eq!(p.harmonics(), 2);
+        assert!(p.set("k_a0", 1.0).is_err());
+        assert!(p.set("omega", 0.0).is_err());
+        assert!(p.set("xi", f64::NAN).is_err());
+        assert!(matches!(
+            p.set("k_a", 1.0),
+            Err(Error::UnknownParameter { .. })
+        ));
+    }
+
+    #[test]
+    fn mean_damping_of_the_paper_preset() {
+        let g = Gear::new(Form::Relative, Ste::Sine, [&Params::paper()]);
+        assert!((g.mean_trace(&Params::paper()) + 0.10500525).abs() < 1e-12);
+    }
+
+    #[test]
+    fn forms_agree_on_the_acceleration_of_x() {
+        // x″ from the relative form equals y″ − e″ from the absolute form.
+        let p = Params::paper();
+        let rel = Gear::new(Form::Relative, Ste::Sine, [&p]);
+        let abs = Gear {
+            form: Form::Absolute,
+            ..rel
+        };
+        let (lr, la) = (rel.new_lanes::<f64>(), abs.new_lanes::<f64>());
+        for &(tau, x, v) in &[(0.3, 2.5, 0.1), (-1.0, 0.2, -0.4), (2.0, -3.0, 1.0)] {
+            let er = rel.eval(&lr, tau, x, v);
+            // e(τ), e′(τ) for the sine STE of the paper preset.
+            let th = p.omega * tau;
+            let (e, ed) = (0.5 * th.cos(), -0.5 * p.omega * th.sin());
+            let ea = abs.eval(&la, tau, x + e, v + ed);
+            assert!((ea.x - x).abs() < 1e-14 && (ea.xd - v).abs() < 1e-14);
+            assert!((ea.xdd - er.acc).abs() < 1e-12, "{} vs {}", ea.xdd, er.acc);
+        }
+    }
+}

@@ -1,0 +1,146 @@
+//! Plans: the chains of cases a scenario asks for.
+//!
+//! A grid is one chain per case (every case from the same initial state),
+//! numbered in row-major order over the axes (the first axis varies slowest),
+//! so a case id is a pure function of the scenario. A sweep map is one line
+//! per value of its line parameter ([`lines`]).
+
+pub mod lines;
+pub mod range;
+pub mod scenario;
+
+use crate::engine::batch::Chain;
+use crate::models::gear::Params;
+use crate::plan::scenario::Scenario;
+
+/// Grid case number `i` (row-major, first axis slowest), without building
+/// the others.
+pub fn grid_case(s: &Scenario, mut i: usize) -> Params {
+    let mut p = s.params.clone();
+    for axis in s.axes.iter().rev() {
+        let n = axis.range.count;
+        p.set(&axis.name, axis.range.value(i % n))
+            .expect("axes are validated");
+        i /= n;
+    }
+    p
+}
+
+/// One single-case chain per grid point.
+pub fn grid_chains(s: &Scenario) -> Vec<Chain<Params>> {
+    grid_chunk_chains(s, 0..s.cases())
+}
+
+/// The single-case chains of grid cases `range`.
+pub fn grid_chunk_chains(s: &Scenario, range: std::ops::Range<usize>) -> Vec<Chain<Params>> {
+    range
+        .map(|i| Chain {
+            id: i as u64,
+            points: vec![grid_case(s, i)],
+            start: s.start,
+        })
+        .collect()
+}
+
+/// The chunks of a scenario's work: ranges of line indices (sweep maps) or
+/// of case indices (grids), in id order.
+pub fn chunks(s: &Scenario) -> Vec<std::ops::Range<usize>> {
+    let (n, size) = match &s.sweep {
+        Some(sw) => (
+            sw.line.as_ref().map_or(1, |a| a.range.count),
+            s.chunk_size.unwrap_or(1),
+        ),
+        None => (s.cases(), s.chunk_size.unwrap_or(256)),
+    };
+    (0..n.div_ceil(size))
+        .map(|c| c * size..((c + 1) * size).min(n))
+        .collect()
+}
+
+/// Highest harmonic any case of the scenario can have.
+pub fn harmonics(s: &Scenario) -> usize {
+    let mut p = s.params.clone();
+    let axes = s
+        .axes
+        .iter()
+        .chain(s.sweep.iter().flat_map(|sw| sw.line.iter()));
+    for a in axes {
+        p.set(&a.name, a.range.stop).expect("axes are validated");
+    }
+    p.harmonics()
+}
+
+/// The lines of a sweep scenario: one per value of the line parameter (one
+/// line if there is none), each with its cases at ascending ω.
+pub fn sweep_lines(s: &Scenario) -> Vec<crate::plan::lines::Line<Params>> {
+    let Some(sw) = &s.sweep else {
+        return Vec::new();
+    };
+    let omegas = sw.omega.values();
+    let values = sw
+        .line
+        .as_ref()
+        .map_or(vec![f64::NAN], |a| a.range.values());
+    values
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            let mut base = s.params.clone();
+            if let Some(a) = &sw.line {
+                base.set(&a.name, v).expect("axes are validated");
+            }
+            crate::plan::lines::Line {
+                id: i as u64,
+                value: v,
+                points: omegas
+                    .iter()
+                    .map(|&w| Params {
+                        omega: w,
+                        ..base.clone()
+                    })
+                    .collect(),
+                start: s.start,
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::range::{Axis, Range};
+
+    #[test]
+    fn grid_is_row_major() {
+        let mut s = Scenario::from_preset("paper").unwrap();
+        s.axes = vec![
+            Axis {
+                name: "f_p".into(),
+                range: Range {
+                    start: 1.0,
+                    stop: 2.0,
+                    count: 2,
+                },
+            },
+            Axis {
+                name: "omega".into(),
+                range: Range {
+                    start: 0.1,
+                    stop: 0.3,
+                    count: 3,
+                },
+            },
+        ];
+        let c = grid_chains(&s);
+        assert_eq!(c.len(), 6);
+        assert_eq!((c[0].points[0].f_p, c[0].points[0].omega), (1.0, 0.1));
+        assert_eq!((c[2].points[0].f_p, c[2].points[0].omega), (1.0, 0.3));
+        assert_eq!((c[3].points[0].f_p, c[3].points[0].omega), (2.0, 0.1));
+        assert_eq!(c[5].id, 5);
+        for (i, ch) in c.iter().enumerate() {
+            assert_eq!(grid_case(&s, i), ch.points[0]);
+        }
+        s.chunk_size = Some(4);
+        assert_eq!(chunks(&s), vec![0..4, 4..6]);
+    }
+}

@@ -1,0 +1,290 @@
+//! Validated input: a [`Scenario`] is built once at the edge (CLI flags, a
+//! preset, later a TOML file) and checked there; the rest of the library only
+//! sees checked values.
+
+use serde::{Deserialize, Serialize};
+
+use crate::engine::batch::{Method, Periods, Settings};
+use crate::error::{Error, Result};
+use crate::models::gear::{Form, Params, Ste};
+use crate::plan::range::{Axis, Direction, Range};
+
+/// Grids larger than this many cases need `--force`.
+pub const MAX_CASES: usize = 5_000_000;
+/// Ranges longer than this need `--force`.
+pub const MAX_COUNT: usize = 1_000_000;
+/// The largest `--starts`: beyond this a basin map (`gearscan basin`) is
+/// the better tool.
+pub const MAX_STARTS: u32 = 4096;
+
+/// A map of frequency sweeps: ω swept along each line, the lines across a
+/// second parameter.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Sweep {
+    /// The swept frequencies (an up-sweep visits them in order).
+    pub omega: Range,
+    /// The parameter that differs between lines, and its values; `None`: one line.
+    pub line: Option<Axis>,
+    pub direction: Direction,
+    /// Refine each jump by bisection to this width in ω; `None`: no refinement.
+    pub refine: Option<f64>,
+}
+
+/// Everything a run needs, checked.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Scenario {
+    /// The scenario's name (a preset's name, or the file's).
+    pub name: String,
+    /// Parameter preset the parameters started from (`paper`, `paper-light`).
+    pub preset: String,
+    pub form: Form,
+    pub ste: Ste,
+    /// Fixed parameters (axes override theirs).
+    pub params: Params,
+    pub settings: Settings,
+    /// Initial (x, x′) of every case (or chain); `None`: the static deflection.
+    pub start: Option<(f64, f64)>,
+    /// Grid axes (empty for a single point).
+    pub axes: Vec<Axis>,
+    /// Sweeps (for `sweep` and `scan`).
+    pub sweep: Option<Sweep>,
+    /// Work per output chunk: lines of a sweep map, or cases of a grid
+    /// (`None`: 1 line, 256 cases). Part of the fingerprint: chunk ids are a
+    /// pure function of the scenario.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chunk_size: Option<usize>,
+    /// Extra initial conditions per parameter point ([`crate::analysis::starts`]);
+    /// 0: none. Left out of the JSON when 0, so older fingerprints hold.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub starts: u32,
+}
+
+fn is_zero(n: &u32) -> bool {
+    *n == 0
+}
+
+impl Scenario {
+    /// A scenario on a preset's parameters with default settings.
+    pub fn from_preset(preset: &str) -> Result<Self> {
+        Ok(Scenario {
+            name: preset.into(),
+            preset: preset.into(),
+            form: Form::Relative,
+            ste: Ste::Sine,
+            params: Params::preset(preset)?,
+            settings: Settings::default(),
+            start: None,
+            axes: Vec::new(),
+            sweep: None,
+            chunk_size: None,
+            starts: 0,
+        })
+    }
+
+    /// Number of cases of the grid or of the sweeps (before refinement).
+    pub fn cases(&self) -> usize {
+        if let Some(sw) = &self.sweep {
+            let lines = sw.line.as_ref().map_or(1, |a| a.range.count);
+            let dirs = if sw.direction == Direction::Both {
+                2
+            } else {
+                1
+            };
+            return sw.omega.count.saturating_mul(lines).saturating_mul(dirs);
+        }
+        self.axes
+            .iter()
+            .map(|a| a.range.count)
+            .fold(1usize, |n, c| n.saturating_mul(c))
+    }
+
+    /// Check every value; `force` lifts the size limits.
+    pub fn validate(&self, force: bool) -> Result<()> {
+        self.params.validate()?;
+        validate_settings(&self.settings)?;
+        if let Some((x, v)) = self.start {
+            for (name, val) in [("x0", x), ("v0", v)] {
+                if !val.is_finite() {
+                    return Err(Error::InvalidValue {
+                        name: name.into(),
+                        value: val.to_string(),
+                        why: "the initial state must be finite".into(),
+                    });
+                }
+            }
+        }
+        if self.starts > MAX_STARTS {
+            return Err(Error::TooLarge {
+                what: "starts per point".into(),
+                size: self.starts as usize,
+                limit: MAX_STARTS as usize,
+            });
+        }
+        if self.chunk_size == Some(0) {
+            return Err(Error::InvalidValue {
+                name: "chunk_size".into(),
+                value: "0".into(),
+                why: "a chunk holds at least one line or case".into(),
+            });
+        }
+        let mut axes = self.axes.clone();
+        if let Some(sw) = &self.sweep {
+            axes.push(Axis {
+                name: "omega".into(),
+                range: sw.omega,
+            });
+            axes.extend(sw.line.clone());
+            if let Some(w) = sw.refine {
+                if !(w.is_finite() && w > 0.0) {
+                    return Err(Error::InvalidValue {
+                        name: "refine".into(),
+                        value: w.to_string(),
+                        why: "the refinement width must be a number > 0".into(),
+                    });
+                }
+            }
+        }
+        let mut seen = Vec::new();
+        for a in &axes {
+            a.range.check(&a.name)?;
+            if seen.contains(&&a.name) {
+                return Err(Error::InvalidValue {
+                    name: a.name.clone(),
+                    value: "twice".into(),
+                    why: "an axis can be given only once".into(),
+                });
+            }
+            seen.push(&a.name);
+            if !force && a.range.count > MAX_COUNT {
+                return Err(Error::TooLarge {
+                    what: format!("the `{}` range", a.name),
+                    size: a.range.count,
+                    limit: MAX_COUNT,
+                });
+            }
+            let mut p = self.params.clone();
+            for v in [a.range.start, a.range.stop] {
+                p.set(&a.name, v)?;
+            }
+        }
+        if !force && self.cases() > MAX_CASES {
+            return Err(Error::TooLarge {
+                what: "the number of cases".into(),
+                size: self.cases(),
+                limit: MAX_CASES,
+            });
+        }
+        let with_starts = self.cases().saturating_mul(1 + self.starts as usize);
+        if !force && with_starts > MAX_CASES {
+            return Err(Error::TooLarge {
+                what: "the number of cases with their starts".into(),
+                size: with_starts,
+                limit: MAX_CASES,
+            });
+        }
+        Ok(())
+    }
+
+    /// The scenario as JSON, for file metadata.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).expect("a scenario serializes")
+    }
+}
+
+/// Check integration settings.
+pub fn validate_settings(s: &Settings) -> Result<()> {
+    let bad = |name: &str, value: String, why: &str| {
+        Err(Error::InvalidValue {
+            name: name.into(),
+            value,
+            why: why.into(),
+        })
+    };
+    match s.method {
+        Method::Dp54 { rtol, atol } => {
+            for (name, v) in [("rtol", rtol), ("atol", atol)] {
+                if !(v.is_finite() && v > 0.0 && v < 1.0) {
+                    return bad(name, v.to_string(), "a tolerance must be in (0, 1)");
+                }
+            }
+            if rtol < 1e-14 {
+                return bad(
+                    "rtol",
+                    rtol.to_string(),
+                    "below 1e-14 the step size underflows",
+                );
+            }
+        }
+        Method::Rk4 { steps_per_period } => {
+            if steps_per_period < 4 || steps_per_period % 2 == 1 || steps_per_period > 10_000_000 {
+                return bad(
+                    "steps-per-period",
+                    steps_per_period.to_string(),
+                    "must be even, at least 4 and at most 1e7 (each half period is stepped alike)",
+                );
+            }
+        }
+    }
+    if s.record == Periods::Fixed(0) {
+        return bad("record", "0".into(), "at least one period must be recorded");
+    }
+    for (name, p) in [("transient", s.transient), ("record", s.record)] {
+        if let Periods::Fixed(n) = p {
+            if n > 10_000_000 {
+                return bad(name, n.to_string(), "at most 1e7 periods");
+            }
+        }
+    }
+    if s.max_period == 0 || s.max_period > 1000 {
+        return bad(
+            "max-period",
+            s.max_period.to_string(),
+            "must be in 1..=1000",
+        );
+    }
+    for (name, v) in [
+        ("period-tol", s.period_rtol),
+        ("lyap-tol", s.lyap_tol),
+        ("diverge-limit", s.diverge_limit),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return bad(name, v.to_string(), "must be a finite number > 0");
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scenario_validation() {
+        let mut s = Scenario::from_preset("paper").unwrap();
+        assert!(s.validate(false).is_ok());
+        s.axes.push(Axis {
+            name: "omega".into(),
+            range: Range {
+                start: -1.0,
+                stop: 1.0,
+                count: 3,
+            },
+        });
+        assert!(s.validate(false).is_err());
+        s.axes[0].range.start = 0.1;
+        assert!(s.validate(false).is_ok());
+        s.axes.push(Axis {
+            name: "f_p".into(),
+            range: Range {
+                start: 0.0,
+                stop: 1.0,
+                count: MAX_CASES,
+            },
+        });
+        assert!(matches!(s.validate(false), Err(Error::TooLarge { .. })));
+        assert!(s.validate(true).is_ok());
+        s.settings.record = Periods::Fixed(0);
+        assert!(s.validate(true).is_err());
+        assert!(Scenario::from_preset("nope").is_err());
+    }
+}
