@@ -1,6 +1,6 @@
 //! gearscan: parameter scans of nonlinear gear dynamics at SIMD speed.
 //!
-//! The gear-pair model of `MODEL.md` ([`model`]) is integrated by a
+//! The gear-pair model of `docs/MODEL.md` ([`model`]) is integrated by a
 //! lane-batched Runge–Kutta engine ([`integrator`], [`run`]) written once over
 //! a lane-generic real type ([`lanes`]): many cases advance side by side in
 //! SIMD lanes, each with its own adaptive step, spread over all cores.

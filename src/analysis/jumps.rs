@@ -1,5 +1,5 @@
 //! Jumps: discontinuities of the steady state between neighbouring cases of
-//! one sweep (MODEL.md, "Sweeps").
+//! one sweep (docs/MODEL.md, "Sweeps").
 
 use std::fmt;
 

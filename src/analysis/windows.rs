@@ -1,5 +1,5 @@
 //! Coexistence windows: ω intervals where the up and down sweeps settle on
-//! different attractors (MODEL.md, "Sweeps").
+//! different attractors (docs/MODEL.md, "Sweeps").
 
 use super::attractors::same_attractor;
 use crate::engine::record::CaseRecord;

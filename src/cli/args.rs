@@ -69,7 +69,7 @@ pub struct CaseArgs {
     #[arg(long, value_parser = ["gear", "duffing", "pendulum"])]
     pub model: Option<String>,
     /// Scenario preset the flags start from (`gearscan presets` lists them):
-    /// paper (MODEL.md's defaults), paper-light (f_p = 0.171), fig4a, … [default: paper].
+    /// paper (docs/MODEL.md's defaults), paper-light (f_p = 0.171), fig4a, … [default: paper].
     #[arg(long)]
     pub preset: Option<String>,
     /// Equation of motion: relative or absolute [default: the preset's].
@@ -78,7 +78,7 @@ pub struct CaseArgs {
     /// Static transmission error shape: sine or parabolic [default: the preset's].
     #[arg(long, value_parser = ["sine", "parabolic"])]
     pub ste: Option<String>,
-    /// Any model parameter by its MODEL.md name, e.g. --set k_a1=0.3 (repeatable).
+    /// Any model parameter by its docs/MODEL.md name, e.g. --set k_a1=0.3 (repeatable).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
     /// Initial x (relative displacement / half-backlash) [default: static deflection].

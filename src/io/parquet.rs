@@ -14,7 +14,7 @@
 //! sees half a file.
 //!
 //! The `cases` table ([`cases_columns`]): `chain, index, form, ste`, every
-//! parameter named as in MODEL.md ([`Params::names`]), `x_mean, x_rms, x_std,
+//! parameter named as in docs/MODEL.md ([`Params::names`]), `x_mean, x_rms, x_std,
 //! x_min, x_max, regime, impacts_per_period, period, lyap_1, lyap_2,
 //! lyap_sum_residual, class, status, transient, record, steps, rejected,
 //! retaken, evals, x_end, v_end`. Columns that only some runs have (a sweep's `line` and

@@ -374,7 +374,7 @@ pub const PRESETS: [(&str, &str); 8] = [
     ),
     (
         "paper",
-        "MODEL.md's defaults (f_p = 2), one sweep over ω ∈ [0.01, 1]",
+        "docs/MODEL.md's defaults (f_p = 2), one sweep over ω ∈ [0.01, 1]",
     ),
     (
         "paper-light",

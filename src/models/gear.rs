@@ -1,4 +1,4 @@
-//! The gear-pair model of `MODEL.md`: parameters named by its symbols, the two
+//! The gear-pair model of `docs/MODEL.md`: parameters named by its symbols, the two
 //! STE shapes, both equations of motion, written once over [`Real`].
 //!
 //! Relative form (state x, x′): `x″ + D x′ + K f(x) = F − e″`.
@@ -64,10 +64,10 @@ pub struct Harmonic {
     pub phase: f64,
 }
 
-/// One case of the gear model: every parameter of MODEL.md, with ω.
+/// One case of the gear model: every parameter of docs/MODEL.md, with ω.
 ///
 /// Harmonic `j` of λ_p, λ_g, k and the sine STE is element `j − 1` of the
-/// vectors; parameters are read and written by MODEL.md's names
+/// vectors; parameters are read and written by docs/MODEL.md's names
 /// ([`Params::get`], [`Params::set`]): `lambda_pa1`, `phi_p1`, `k_a2`, ….
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Params {
@@ -97,7 +97,7 @@ const FAMILIES: [(&str, &str); 4] = [
 const SCALARS: [&str; 7] = ["omega", "xi", "eta", "f_p", "e_0", "a", "n_p"];
 
 impl Params {
-    /// MODEL.md's defaults (the `paper` preset) at ω = 0.5.
+    /// docs/MODEL.md's defaults (the `paper` preset) at ω = 0.5.
     pub fn paper() -> Self {
         let h = |amp, phase| vec![Harmonic { amp, phase }];
         Params {
@@ -119,7 +119,7 @@ impl Params {
     pub fn preset(name: &str) -> Result<Self> {
         match name {
             "paper" => Ok(Self::paper()),
-            // MODEL.md: the interesting dynamics is at mean load F̄ ≈ 0.3.
+            // docs/MODEL.md: the interesting dynamics is at mean load F̄ ≈ 0.3.
             "paper-light" => Ok(Params {
                 f_p: 0.171,
                 ..Self::paper()
@@ -182,7 +182,7 @@ impl Params {
         None
     }
 
-    /// The value of a parameter by its MODEL.md name.
+    /// The value of a parameter by its docs/MODEL.md name.
     pub fn get(&self, name: &str) -> Result<f64> {
         let v = match name {
             "omega" => self.omega,
@@ -201,7 +201,7 @@ impl Params {
         Ok(v)
     }
 
-    /// Set a parameter by its MODEL.md name, checking the value.
+    /// Set a parameter by its docs/MODEL.md name, checking the value.
     pub fn set(&mut self, name: &str, value: f64) -> Result<()> {
         check_value(name, value)?;
         match name {

@@ -21,7 +21,7 @@ static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 /// The family name every text style uses.
 pub const FAMILY: &str = "sans-serif";
 
-/// Axis labels, as MODEL.md names and scales the quantities.
+/// Axis labels, as docs/MODEL.md names and scales the quantities.
 pub const OMEGA: &str = "ω (mesh frequency / ω_n)";
 pub const X_RMS: &str = "x_rms (/ half-backlash b)";
 pub const X: &str = "x (/ half-backlash b)";

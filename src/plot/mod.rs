@@ -16,7 +16,7 @@
 //! a PNG (the `png` crate), with an embedded font (DejaVu Sans, Bitstream
 //! Vera license, `assets/`), so no system fonts are needed. Tables are read
 //! through [`crate::io::parquet::read_table`]; this module never names arrow.
-//! Axis labels use MODEL.md's dimensionless quantities.
+//! Axis labels use docs/MODEL.md's dimensionless quantities.
 //!
 //! A directory that is missing, empty or holds no gearscan table is an
 //! [`Error::InvalidValue`] for `DIR` (the binary's exit code 2), with a
