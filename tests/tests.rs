@@ -24,3 +24,5 @@ mod reference;
 mod resume;
 /// Sweeps: Duffing hysteresis vs harmonic balance, grid refinement, lanes, reference sweeps.
 mod sweeps;
+/// The tables of reference runs by the binary from before the restructuring, bit for bit.
+mod unchanged;
