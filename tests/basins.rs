@@ -282,21 +282,21 @@ fn trace_at_the_strobe_times_equals_the_strobe_samples() {
     assert_trace_hits_strobe(&scenario("paper-light", 0.78), w(0, 4, 33), "light0");
     // The parabolic STE in the relative form: x′ jumps at every τ = T/2.
     let mut s = scenario("paper", 0.6);
-    s.ste = Ste::Parabolic;
+    s.model.ste = Ste::Parabolic;
     s.params.a = 10.1;
     assert_trace_hits_strobe(&s, w(1, 5, 40), "parabolic-relative");
-    s.form = Form::Absolute;
+    s.model.form = Form::Absolute;
     assert_trace_hits_strobe(&s, w(1, 5, 40), "parabolic-absolute");
     // Absolute form, sine STE: y = x + e is the integrated state.
     let mut s = scenario("paper", 0.55);
-    s.form = Form::Absolute;
+    s.model.form = Form::Absolute;
     assert_trace_hits_strobe(&s, w(2, 4, 64), "sine-absolute");
 }
 
 #[test]
 fn trace_columns_are_consistent() {
     let mut s = scenario("paper", 0.6);
-    s.ste = Ste::Parabolic;
+    s.model.ste = Ste::Parabolic;
     s.params.a = 10.1;
     let dir = fresh("columns");
     let w = Window {
@@ -305,7 +305,7 @@ fn trace_columns_are_consistent() {
         per_period: 8,
     };
     let r = gearscan::jobs::trace::job(&s, w, &dir).unwrap();
-    let g = Gear::new(s.form, s.ste, [&s.params]);
+    let g = Gear::new(s.model.form, s.model.ste, [&s.params]);
     let t_per = 2.0 * std::f64::consts::PI / s.params.omega;
     for (i, q) in r.trace.points.iter().enumerate() {
         // Eight samples a period at phases j/8, phase ½ after the wrap.

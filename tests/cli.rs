@@ -337,9 +337,9 @@ fn starts_count_attractors_in_scans_and_grids() {
 
 #[test]
 fn zoo_models_run_through_point_grid_and_sweep() {
-    use gearscan::jobs::zoo::Job;
-    use gearscan::models::Named;
     use gearscan::models::duffing::{Duffing, DuffingParams};
+    use gearscan::models::{Fields, Named};
+    use gearscan::plan::scenario::Scenario;
     // point --model duffing equals the library's run of the same case.
     let text = stdout(&[
         "point",
@@ -355,14 +355,8 @@ fn zoo_models_run_through_point_grid_and_sweep() {
     let mut p = DuffingParams::defaults();
     p.set("omega", 1.0).unwrap();
     p.set("gamma", 0.3).unwrap();
-    let job = Job {
-        params: p,
-        settings: gearscan::engine::batch::Settings::default(),
-        start: None,
-        axes: Vec::new(),
-        threads: 1,
-    };
-    let r = gearscan::jobs::zoo::point(&Duffing, &job);
+    let s = Scenario::<Duffing>::new("duffing", Default::default(), p);
+    let r = gearscan::jobs::point(&s);
     assert_eq!(v["model"], "duffing");
     assert_eq!(v["gamma"], 0.3);
     assert_eq!(v["x_rms"].as_f64().unwrap(), r.x_rms);
@@ -495,7 +489,12 @@ fn bad_input_is_refused_with_one_line() {
         vec!["point", "--model", "duffing", "--set", "gama=1"],
         vec!["point", "--model", "duffing", "--omega", "-1"],
         vec!["point", "--model", "pendulum", "--preset", "paper"],
-        vec!["scan", "--model", "duffing"],
+        vec!["scan", "--model", "duffing", "--line", "f_p", "--values", "1:2:2"],
+        vec![
+            "scan",
+            &toml("zoo-form.toml", "model = \"duffing\"\nform = \"absolute\"\n"),
+        ],
+        vec!["scan", "--model", "duffing", "--preset", "default"],
         vec![
             "grid", "--model", "pendulum", "--fp", "1:2:2", "--out", &out,
         ],

@@ -245,3 +245,50 @@ fn slurm_array_script_runs_shards() {
     same_tables(&d.join("whole"), &d.join("slurm"));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// A Duffing scan from a TOML file (`model = "duffing"`, a sweep line) and
+/// from flags, in two shards and then `--resume`: chunked like the gear
+/// model's, with the Duffing model's own columns and metadata.
+#[test]
+fn duffing_scans_chunk_shard_and_resume_from_a_file_and_from_flags() {
+    let d = workdir("duffing");
+    let file = d.join("duffing.toml");
+    std::fs::write(
+        &file,
+        "model = \"duffing\"\n[sweep]\nomega = \"0.9:1.5:31\"\nline = \"gamma\"\nvalues = \"0.3:0.5:3\"\n",
+    )
+    .unwrap();
+    let whole = d.join("whole");
+    let mut c = Command::new(BIN);
+    c.args(["scan", file.to_str().unwrap(), "--quiet", "--out"]).arg(&whole);
+    run_ok(c);
+    let flags = |out: &Path, extra: &[&str]| {
+        let mut c = Command::new(BIN);
+        c.args(["scan", "--model", "duffing", "--line", "gamma", "--values", "0.3:0.5:3"])
+            .args(["--omega", "0.9:1.5:31", "--quiet", "--out"])
+            .arg(out)
+            .args(extra);
+        c
+    };
+    let sharded = d.join("sharded");
+    run_ok(flags(&sharded, &["--shard", "1/2"]));
+    run_ok(flags(&sharded, &["--shard", "0/2"]));
+    let o = flags(&sharded, &["--resume"]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("0 written now, 3 of 3 finished"), "{text}");
+    let tables = ["cases", "strobe", "jumps", "windows"];
+    crate::common::assert_same_tables(&whole, &sharded, &tables);
+    let cases = gearscan::io::parquet::read_table(&whole, "cases").unwrap();
+    let names: Vec<&str> = cases.iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(&names[..8], ["line", "direction", "chain", "index", "model", "omega", "delta", "alpha"]);
+    assert!(!names.contains(&"form") && !names.contains(&"f_p"), "{names:?}");
+    let meta = gearscan::io::parquet::read_metadata(&whole, "cases").unwrap();
+    let json = &meta.iter().find(|(k, _)| k == "gearscan.scenario").unwrap().1;
+    let v: serde_json::Value = serde_json::from_str(json).unwrap();
+    assert_eq!(v["model"], "duffing");
+    assert!(v.get("form").is_none() && v["params"]["gamma"].is_number(), "{v}");
+    // The windows of the hysteresis: one per line at least for γ = 0.5.
+    let windows = crate::common::table_rows(&whole, "windows").unwrap().1;
+    assert!(!windows.is_empty());
+}

@@ -1,16 +1,10 @@
-//! Command-line flags (clap) and their conversion into a checked
-//! [`Scenario`]: the only place that knows about flags.
+//! Command-line flags (clap): what each command accepts. Their conversion
+//! into checked scenarios is [`super::scenario`].
 
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use gearscan::engine::batch::{Method, Periods};
 use gearscan::error::{Error, Result};
-use gearscan::jobs::zoo::{JobSpec, SweepSpec};
-use gearscan::models::ModelName;
-use gearscan::models::gear::{Form, Params, Ste};
-use gearscan::plan::range::{Axis, Direction, Range};
-use gearscan::plan::scenario::{Scenario, Sweep};
 
 /// Parameter scans of nonlinear gear dynamics at SIMD speed.
 #[derive(Parser, Debug)]
@@ -220,317 +214,6 @@ pub struct StatusArgs {
     pub dir: PathBuf,
 }
 
-fn periods(name: &str, text: &str) -> Result<Periods> {
-    if text == "auto" {
-        return Ok(Periods::Auto);
-    }
-    text.parse().map(Periods::Fixed).map_err(|_| Error::Parse {
-        name: name.into(),
-        text: text.into(),
-        why: "expected a whole number of periods or `auto`".into(),
-    })
-}
-
-/// `NAME=start:stop:count` of `--axis`.
-fn axis(text: &str) -> Result<(String, Range)> {
-    let (n, r) = text.split_once('=').ok_or_else(|| Error::Parse {
-        name: "--axis".into(),
-        text: text.into(),
-        why: "expected NAME=start:stop:count".into(),
-    })?;
-    let n = n.trim().to_string();
-    let range = Range::parse(&n, r.trim())?;
-    Ok((n, range))
-}
-
-/// `NAME=VALUE` of `--set`.
-fn name_value(text: &str) -> Result<(String, f64)> {
-    let err = |why: &str| Error::Parse {
-        name: "--set".into(),
-        text: text.into(),
-        why: why.into(),
-    };
-    let (n, v) = text
-        .split_once('=')
-        .ok_or_else(|| err("expected NAME=VALUE"))?;
-    let v: f64 = v
-        .trim()
-        .parse()
-        .map_err(|_| err("the value is not a number"))?;
-    Ok((n.trim().to_string(), v))
-}
-
-impl CaseArgs {
-    /// The scenario of the preset (or `base`, e.g. a file) with these flags
-    /// applied, before axes are added.
-    pub fn scenario(&self, base: Option<Scenario>) -> Result<Scenario> {
-        let mut s = match base {
-            Some(s) => s,
-            None => gearscan::io::scenario_file::preset(self.preset.as_deref().unwrap_or("paper"))?,
-        };
-        if let Some(f) = &self.form {
-            s.form = f.parse::<Form>()?;
-        }
-        if let Some(t) = &self.ste {
-            s.ste = t.parse::<Ste>()?;
-        }
-        for kv in &self.set {
-            let (n, v) = name_value(kv)?;
-            s.params.set(&n, v)?;
-        }
-        let (rtol, atol, spp) = match s.settings.method {
-            Method::Dp54 { rtol, atol } => (rtol, atol, 256),
-            Method::Rk4 { steps_per_period } => (1e-8, 1e-8, steps_per_period),
-        };
-        let rk4 = matches!(s.settings.method, Method::Rk4 { .. });
-        s.settings.method = match self.integrator {
-            Some(Integrator::Rk4) => Method::Rk4 {
-                steps_per_period: self.steps_per_period.unwrap_or(spp),
-            },
-            None if rk4 => Method::Rk4 {
-                steps_per_period: self.steps_per_period.unwrap_or(spp),
-            },
-            _ => Method::Dp54 {
-                rtol: self.rtol.unwrap_or(rtol),
-                atol: self.atol.unwrap_or(atol),
-            },
-        };
-        if let Some(t) = &self.transient {
-            s.settings.transient = periods("transient", t)?;
-        }
-        if let Some(r) = &self.record {
-            s.settings.record = periods("record", r)?;
-        }
-        if let Some(l) = self.lyapunov {
-            s.settings.lyapunov = l == OnOff::On;
-        }
-        if let Some(t) = self.period_tol {
-            s.settings.period_rtol = t;
-        }
-        if let Some(c) = self.crossings {
-            s.settings.crossings = c == OnOff::On;
-        }
-        s.start = match (self.x0, self.v0) {
-            (None, None) => s.start,
-            (x, v) => {
-                let rest = gearscan::engine::oscillator::Oscillator::rest(
-                    &gearscan::models::gear::Gear::new(s.form, s.ste, [&s.params]),
-                    &s.params,
-                );
-                Some((x.unwrap_or(rest.0), v.unwrap_or(0.0)))
-            }
-        };
-        Ok(s)
-    }
-}
-
-impl CaseArgs {
-    /// The zoo model `--model` names, or `None` for the gear model.
-    pub fn zoo(&self) -> Result<Option<ModelName>> {
-        match self
-            .model
-            .as_deref()
-            .map(str::parse::<ModelName>)
-            .transpose()?
-        {
-            None | Some(ModelName::Gear) => Ok(None),
-            Some(m) => Ok(Some(m)),
-        }
-    }
-
-    /// Refuse a zoo model in commands that run only the gear model.
-    pub fn gear_only(&self, command: &str) -> Result<()> {
-        match self.zoo()? {
-            None => Ok(()),
-            Some(_) => Err(Error::InvalidValue {
-                name: "--model".into(),
-                value: self.model.clone().unwrap_or_default(),
-                why: format!(
-                    "`{command}` runs the gear model; zoo models run with point, grid and sweep"
-                ),
-            }),
-        }
-    }
-
-    /// A zoo job from these flags: parameters by --set, the integration
-    /// settings and initial state; gear-only flags are refused.
-    pub fn zoo_job(&self, extra: &[(&str, Option<f64>)]) -> Result<JobSpec> {
-        for (flag, given) in [
-            ("--preset", self.preset.is_some()),
-            ("--form", self.form.is_some()),
-            ("--ste", self.ste.is_some()),
-        ] {
-            if given {
-                return Err(Error::InvalidValue {
-                    name: flag.into(),
-                    value: self.model.clone().unwrap_or_default(),
-                    why: "this flag belongs to the gear model".into(),
-                });
-            }
-        }
-        let mut set: Vec<(String, f64)> = self
-            .set
-            .iter()
-            .map(|kv| name_value(kv))
-            .collect::<Result<_>>()?;
-        for (name, v) in extra {
-            if let Some(v) = v {
-                set.push((name.to_string(), *v));
-            }
-        }
-        let gear = CaseArgs {
-            set: Vec::new(),
-            x0: None,
-            v0: None,
-            model: None,
-            ..self.clone()
-        };
-        let s = gear.scenario(None)?;
-        let start = match (self.x0, self.v0) {
-            (None, None) => None,
-            (x, v) => Some((x.unwrap_or(0.0), v.unwrap_or(0.0))),
-        };
-        if let Some((x, v)) = start {
-            if !(x.is_finite() && v.is_finite()) {
-                return Err(Error::InvalidValue {
-                    name: "--x0/--v0".into(),
-                    value: format!("{x}, {v}"),
-                    why: "the initial state must be finite".into(),
-                });
-            }
-        }
-        Ok(JobSpec {
-            set,
-            settings: s.settings,
-            start,
-            axes: Vec::new(),
-            threads: self.threads,
-        })
-    }
-}
-
-impl GridArgs {
-    /// The zoo grid: --omega and --axis.
-    pub fn zoo_job(&self) -> Result<JobSpec> {
-        for (flag, v) in [("--fp", &self.fp), ("--a", &self.a)] {
-            if v.is_some() {
-                return Err(Error::InvalidValue {
-                    name: flag.into(),
-                    value: self.case.model.clone().unwrap_or_default(),
-                    why: "a gear parameter; use --axis NAME=start:stop:count".into(),
-                });
-            }
-        }
-        if self.starts.is_some() {
-            return Err(Error::InvalidValue {
-                name: "--starts".into(),
-                value: self.case.model.clone().unwrap_or_default(),
-                why: "multi-start grids run the gear model; use `sweep --starts` for zoo models"
-                    .into(),
-            });
-        }
-        let mut job = self.case.zoo_job(&[])?;
-        if let Some(o) = &self.omega {
-            job.axes.push(("omega".into(), Range::parse("omega", o)?));
-        }
-        for a in &self.axis {
-            job.axes.push(axis(a)?);
-        }
-        Ok(job)
-    }
-}
-
-impl SweepArgs {
-    /// The zoo sweep: ω (default 0.5:2:151), line, direction, refinement,
-    /// starts.
-    pub fn zoo_spec(&self) -> Result<SweepSpec> {
-        let f = &self.sweep;
-        let omega = Range::parse("omega", f.omega.as_deref().unwrap_or("0.5:2:151"))?;
-        let line = match (&f.line, &f.values) {
-            (Some(n), Some(v)) => Some((n.clone(), Range::parse(n, v)?)),
-            _ => None,
-        };
-        let direction = match &f.direction {
-            Some(d) => d.parse()?,
-            None => Direction::Both,
-        };
-        let refine = f.refine_width(Some(gearscan::io::scenario_file::REFINE_WIDTH));
-        if let Some(w) = refine {
-            if !(w.is_finite() && w > 0.0) {
-                return Err(Error::InvalidValue {
-                    name: "--refine-width".into(),
-                    value: w.to_string(),
-                    why: "the refinement width must be a number > 0".into(),
-                });
-            }
-        }
-        let starts = f.starts.unwrap_or(0);
-        if starts > gearscan::plan::scenario::MAX_STARTS {
-            return Err(Error::TooLarge {
-                what: "starts per point".into(),
-                size: starts as usize,
-                limit: gearscan::plan::scenario::MAX_STARTS as usize,
-            });
-        }
-        Ok(SweepSpec {
-            omega,
-            line,
-            direction,
-            analysis: gearscan::analysis::sweep::Analysis { refine, starts },
-        })
-    }
-}
-
-fn set_value(p: &mut Params, name: &str, v: Option<f64>) -> Result<()> {
-    v.map_or(Ok(()), |v| p.set(name, v))
-}
-
-impl PointArgs {
-    /// The one-case scenario.
-    pub fn scenario(&self) -> Result<Scenario> {
-        let mut s = self.case.scenario(None)?;
-        s.sweep = None;
-        set_value(&mut s.params, "omega", self.omega)?;
-        set_value(&mut s.params, "f_p", self.fp)?;
-        set_value(&mut s.params, "a", self.a)?;
-        s.validate(false)?;
-        Ok(s)
-    }
-}
-
-impl GridArgs {
-    /// The grid scenario; with no axis given, the built-in default grid.
-    pub fn scenario(&self) -> Result<Scenario> {
-        let mut s = self.case.scenario(None)?;
-        s.sweep = None;
-        let given = [("omega", &self.omega), ("f_p", &self.fp), ("a", &self.a)];
-        let default = given.iter().all(|(_, v)| v.is_none());
-        for (name, text) in given {
-            let text = match (text, default, name) {
-                (Some(t), _, _) => t.as_str(),
-                (None, true, "omega") => "0.05:1:96",
-                (None, true, "f_p") => "0.1:2:5",
-                _ => continue,
-            };
-            let range = Range::parse(name, text)?;
-            s.axes.push(Axis {
-                name: name.into(),
-                range,
-            });
-        }
-        for a in &self.axis {
-            let (name, range) = axis(a)?;
-            s.params.get(&name)?;
-            s.axes.push(Axis { name, range });
-        }
-        if let Some(n) = self.starts {
-            s.starts = n;
-        }
-        s.validate(self.force)?;
-        Ok(s)
-    }
-}
-
 /// Flags shared by `sweep` and `scan`.
 #[derive(Args, Debug)]
 pub struct SweepFlags {
@@ -560,55 +243,6 @@ pub struct SweepFlags {
     /// Allow maps beyond the size limits.
     #[arg(long)]
     pub force: bool,
-}
-
-impl SweepFlags {
-    /// The refinement width these flags leave of `current`.
-    fn refine_width(&self, current: Option<f64>) -> Option<f64> {
-        match (self.refine, self.refine_width) {
-            (Some(OnOff::Off), _) => None,
-            (_, Some(w)) => Some(w),
-            (Some(OnOff::On), None) => current.or(Some(gearscan::io::scenario_file::REFINE_WIDTH)),
-            (None, None) => current,
-        }
-    }
-
-    /// Apply the flags to `s` (which may already have a sweep) and check it.
-    pub fn apply(&self, mut s: Scenario) -> Result<Scenario> {
-        let mut sw = s.sweep.take().unwrap_or(Sweep {
-            omega: Range::parse("omega", "0.01:1:199")?,
-            line: None,
-            direction: Direction::Both,
-            refine: Some(gearscan::io::scenario_file::REFINE_WIDTH),
-        });
-        if let Some(o) = &self.omega {
-            sw.omega = Range::parse("omega", o)?;
-        }
-        if let (Some(name), Some(v)) = (&self.line, &self.values) {
-            if name == "omega" {
-                return Err(Error::InvalidValue {
-                    name: "--line".into(),
-                    value: name.clone(),
-                    why: "ω is the swept parameter; lines run across another one".into(),
-                });
-            }
-            s.params.get(name)?;
-            sw.line = Some(Axis {
-                name: name.clone(),
-                range: Range::parse(name, v)?,
-            });
-        }
-        if let Some(d) = &self.direction {
-            sw.direction = d.parse()?;
-        }
-        sw.refine = self.refine_width(sw.refine);
-        s.sweep = Some(sw);
-        if let Some(n) = self.starts {
-            s.starts = n;
-        }
-        s.validate(self.force)?;
-        Ok(s)
-    }
 }
 
 #[derive(Args, Debug)]
@@ -643,32 +277,6 @@ pub struct ScanArgs {
 pub struct PresetsArgs {
     /// Print this preset as a TOML scenario file.
     pub name: Option<String>,
-}
-
-impl SweepArgs {
-    /// The sweep scenario: the preset (default `paper`) with the flags applied.
-    pub fn scenario(&self) -> Result<Scenario> {
-        self.sweep.apply(self.case.scenario(None)?)
-    }
-}
-
-impl ScanArgs {
-    /// The scan scenario: the file, else the preset (default `default`), with
-    /// the flags applied.
-    pub fn scenario(&self) -> Result<Scenario> {
-        let base = match (&self.file, &self.case.preset) {
-            (Some(f), None) => gearscan::io::scenario_file::load(f)?,
-            (Some(_), Some(_)) => {
-                return Err(Error::InvalidValue {
-                    name: "--preset".into(),
-                    value: "with a file".into(),
-                    why: "give a scenario file or a preset, not both".into(),
-                });
-            }
-            (None, p) => gearscan::io::scenario_file::preset(p.as_deref().unwrap_or("default"))?,
-        };
-        self.sweep.apply(self.case.scenario(Some(base))?)
-    }
 }
 
 /// Flags of `gearscan basin`. Its `--x0`/`--v0` are grids, so the single
@@ -728,41 +336,6 @@ pub struct BasinArgs {
     pub force: bool,
 }
 
-impl BasinArgs {
-    /// The scenario (one settling round in its settings: --transient and
-    /// --record default to 50 and 32 here) and what to compute.
-    pub fn scenario(&self) -> Result<(Scenario, gearscan::jobs::basin::Spec)> {
-        use gearscan::analysis::basin;
-        let mut s = self.case.scenario(None)?;
-        s.sweep = None;
-        if self.case.transient.is_none() {
-            s.settings.transient = Periods::Fixed(basin::TRANSIENT);
-        }
-        if self.case.record.is_none() {
-            s.settings.record = Periods::Fixed(basin::RECORD);
-        }
-        let omega = match &self.omega {
-            Some(text) => Range::parse("omega", text)?,
-            None => Range::single(s.params.omega),
-        };
-        s.params.set("omega", omega.start)?;
-        s.validate(false)?;
-        let grid = |name: &str, text: &Option<String>| {
-            text.as_deref().map(|t| Range::parse(name, t)).transpose()
-        };
-        let spec = gearscan::jobs::basin::Spec {
-            omega,
-            x0: grid("x0", &self.x0)?,
-            v0: grid("v0", &self.v0)?,
-            rounds: self.rounds.unwrap_or(basin::ROUNDS),
-            tol: self.tol.unwrap_or(gearscan::analysis::labels::TOL),
-            match_tol: self.match_tol.unwrap_or(basin::MATCH_TOL),
-        };
-        spec.validate(&s, self.force)?;
-        Ok((s, spec))
-    }
-}
-
 /// Flags of `gearscan bifurcation`.
 #[derive(Args, Debug)]
 pub struct BifurcationArgs {
@@ -785,34 +358,6 @@ pub struct BifurcationArgs {
     pub force: bool,
 }
 
-impl BifurcationArgs {
-    /// One line of sweeps in ω, no jump refinement, --samples recorded periods.
-    pub fn scenario(&self) -> Result<Scenario> {
-        let mut s = self.case.scenario(None)?;
-        let mut sw = s.sweep.take().unwrap_or(Sweep {
-            omega: Range::parse("omega", "0.01:1:199")?,
-            line: None,
-            direction: Direction::Both,
-            refine: None,
-        });
-        if let Some(o) = &self.omega {
-            sw.omega = Range::parse("omega", o)?;
-        }
-        sw.line = None;
-        sw.refine = None;
-        sw.direction = match &self.direction {
-            Some(d) => d.parse()?,
-            None => Direction::Both,
-        };
-        s.sweep = Some(sw);
-        if let Some(n) = self.samples {
-            s.settings.record = Periods::Fixed(n);
-        }
-        s.validate(self.force)?;
-        Ok(s)
-    }
-}
-
 /// Flags of `gearscan trace`.
 #[derive(Args, Debug)]
 pub struct TraceArgs {
@@ -831,18 +376,6 @@ pub struct TraceArgs {
     /// Output directory (must not exist or be empty) [default: gearscan-out/trace-<time>].
     #[arg(long)]
     pub out: Option<PathBuf>,
-}
-
-impl TraceArgs {
-    /// The one-case scenario and the window.
-    pub fn scenario(&self) -> Result<(Scenario, gearscan::jobs::trace::Window)> {
-        let mut s = self.case.scenario(None)?;
-        s.sweep = None;
-        set_value(&mut s.params, "omega", self.omega)?;
-        s.validate(false)?;
-        let w = gearscan::jobs::trace::Window::parse(&self.periods, self.per_period)?;
-        Ok((s, w))
-    }
 }
 
 /// Flags of `gearscan plot`.

@@ -256,8 +256,7 @@ fn write(dir: &Path, a: &EnsembleArgs, cols: &[Column]) -> anyhow::Result<()> {
         })
         .to_string(),
         harmonics: 0,
-        form: String::new(),
-        ste: String::new(),
+        labels: Vec::new(),
     };
     let path = write_table(dir, "trajectories", "part-00000", cols, &meta)?;
     println!("table: {}", path.display());

@@ -2,6 +2,8 @@
 //! the progress bar.
 
 pub mod args;
+pub mod commands;
 pub mod ensemble;
 pub mod progress;
 pub mod report;
+pub mod scenario;

@@ -5,7 +5,7 @@ use std::time::{SystemTime, UNIX_EPOCH};
 
 use gearscan::engine::record::CaseRecord;
 use gearscan::jobs::Summary;
-use gearscan::models::gear::Params;
+use gearscan::models::{Model, Named};
 use gearscan::plan::scenario::Scenario;
 
 /// A fresh output directory name: `gearscan-out/<what>-<UTC time>`.
@@ -32,13 +32,23 @@ pub fn default_out(what: &str) -> PathBuf {
     ))
 }
 
-/// Print one case: a summary, or with `json` one JSON object.
-pub fn point(s: &Scenario, r: &CaseRecord<Params>, json: bool) -> anyhow::Result<()> {
+/// Print one case: a summary, or with `json` one JSON object (the
+/// model's identifying labels, every parameter by name, the statistics).
+pub fn point<M: Model>(
+    s: &Scenario<M>,
+    r: &CaseRecord<M::Params>,
+    json: bool,
+) -> anyhow::Result<()> {
     let p = &r.params;
     if json {
-        let mut o = serde_json::json!({
-            "omega": p.omega, "f_p": p.f_p, "a": p.a,
-            "form": s.form.to_string(), "ste": s.ste.to_string(),
+        let mut o = serde_json::Map::new();
+        for name in M::headline() {
+            o.insert(name.to_string(), p.get(name)?.into());
+        }
+        for (k, v) in M::labels(&s.model) {
+            o.insert(k.into(), v.into());
+        }
+        let stats = serde_json::json!({
             "x_mean": r.x_mean, "x_rms": r.x_rms, "x_std": r.x_std,
             "x_min": r.x_min, "x_max": r.x_max,
             "regime": r.regime.as_str(), "impacts_per_period": r.impacts_per_period,
@@ -51,16 +61,28 @@ pub fn point(s: &Scenario, r: &CaseRecord<Params>, json: bool) -> anyhow::Result
             "x_end": r.x_end, "v_end": r.v_end,
             "strobe": r.strobe,
         });
-        let params = o.as_object_mut().expect("an object");
-        for name in Params::names(p.harmonics()) {
-            params.entry(name.clone()).or_insert(p.get(&name)?.into());
+        o.extend(stats.as_object().expect("an object").clone());
+        for name in <M::Params as Named>::names(p.harmonics()) {
+            if !o.contains_key(&name) {
+                o.insert(name.clone(), p.get(&name)?.into());
+            }
         }
-        println!("{}", serde_json::to_string(&o)?);
+        println!("{}", serde_json::Value::Object(o));
         return Ok(());
     }
+    let shown: Vec<String> = M::headline()
+        .iter()
+        .map(|n| format!("{n} = {}", p.get(n).unwrap_or(f64::NAN)))
+        .collect();
+    let labels: Vec<String> = M::labels(&s.model)
+        .into_iter()
+        .map(|(k, v)| format!("{k} {v}"))
+        .collect();
     println!(
-        "ω = {}  f_p = {}  a = {}  ({} form, {} STE, preset {})",
-        p.omega, p.f_p, p.a, s.form, s.ste, s.preset
+        "{}  ({}, preset {})",
+        shown.join("  "),
+        labels.join(", "),
+        s.preset
     );
     record_lines(r);
     Ok(())
@@ -89,45 +111,6 @@ fn record_lines<P>(r: &CaseRecord<P>) {
         "periods  {} transient + {} recorded   steps {} (+{} rejected, +{} retaken)   {} evaluations",
         r.transient, r.record, r.steps, r.rejected, r.retaken, r.evals
     );
-}
-
-/// Print one case of a zoo model (`--model`): a summary, or JSON.
-pub fn zoo_point(
-    model: &str,
-    params: &serde_json::Value,
-    r: &CaseRecord<()>,
-    json: bool,
-) -> anyhow::Result<()> {
-    if json {
-        let mut o = serde_json::json!({
-            "model": model,
-            "x_mean": r.x_mean, "x_rms": r.x_rms, "x_std": r.x_std,
-            "x_min": r.x_min, "x_max": r.x_max,
-            "regime": r.regime.as_str(), "impacts_per_period": r.impacts_per_period,
-            "period": r.period, "lyap_1": r.lyap_1, "lyap_2": r.lyap_2,
-            "lyap_sum_residual": r.lyap_sum_residual,
-            "class": r.class.as_str(), "status": r.status.as_str(),
-            "steps": r.steps, "rejected": r.rejected, "retaken": r.retaken, "evals": r.evals,
-            "transient": r.transient, "record": r.record,
-            "x_end": r.x_end, "v_end": r.v_end,
-            "strobe": r.strobe,
-        });
-        let fields = o.as_object_mut().expect("an object");
-        if let Some(p) = params.as_object() {
-            for (k, v) in p {
-                fields.insert(k.clone(), v.clone());
-            }
-        }
-        println!("{}", serde_json::to_string(&o)?);
-        return Ok(());
-    }
-    let p: Vec<String> = params
-        .as_object()
-        .map(|m| m.iter().map(|(k, v)| format!("{k} = {v}")).collect())
-        .unwrap_or_default();
-    println!("{model}: {}", p.join("  "));
-    record_lines(r);
-    Ok(())
 }
 
 fn counts(m: &std::collections::BTreeMap<&'static str, usize>) -> String {
@@ -274,7 +257,7 @@ pub fn sweep(
 }
 
 /// The name of a sweep scenario's line parameter ("" for one line).
-pub fn line_param(s: &Scenario) -> &str {
+pub fn line_param<M: Model>(s: &Scenario<M>) -> &str {
     s.sweep
         .as_ref()
         .and_then(|sw| sw.line.as_ref())
@@ -297,9 +280,9 @@ pub fn resume_command(out: &Path, (i, n): (usize, usize)) -> String {
 }
 
 /// Print what a run into a directory did.
-pub fn outcome(
+pub fn outcome<M: Model>(
     what: &str,
-    s: &Scenario,
+    s: &Scenario<M>,
     o: &gearscan::jobs::scan::Outcome,
     out: &Path,
     shard: (usize, usize),
@@ -350,7 +333,10 @@ pub fn status(dir: &Path) -> anyhow::Result<()> {
     let total = st.info.chunks;
     println!(
         "scan `{}` (fingerprint {}), {} cases in {} chunks",
-        st.info.scenario.name, st.info.fingerprint, st.info.cases, total
+        st.info.name(),
+        st.info.fingerprint,
+        st.info.cases,
+        total
     );
     for m in &st.manifests {
         let mine = gearscan::jobs::scan::shard_chunks(total, (m.shard, m.shards)).len();
@@ -377,7 +363,11 @@ pub fn status(dir: &Path) -> anyhow::Result<()> {
 }
 
 /// `--dry-run`: the plan and an estimated run time from a short calibration.
-pub fn dry_run(s: &Scenario, shard: (usize, usize), threads: usize) -> anyhow::Result<()> {
+pub fn dry_run<M: Model>(
+    s: &Scenario<M>,
+    shard: (usize, usize),
+    threads: usize,
+) -> anyhow::Result<()> {
     let chunks = gearscan::plan::chunks(s);
     let mine = gearscan::jobs::scan::shard_chunks(chunks.len(), shard).len();
     let cases = s.cases();
@@ -456,7 +446,7 @@ pub fn basin_start(spec: &gearscan::jobs::basin::Spec, out: &Path) {
 }
 
 /// The attractors of a basin run with their basin fractions, and timing.
-pub fn basin(r: &gearscan::jobs::basin::BasinResult, out: &Path) {
+pub fn basin<P: Named>(r: &gearscan::jobs::basin::BasinResult<P>, out: &Path) {
     let secs = r.elapsed.as_secs_f64().max(1e-9);
     let g = &r.grid;
     println!(
@@ -480,7 +470,7 @@ pub fn basin(r: &gearscan::jobs::basin::BasinResult, out: &Path) {
         for a in &b.attractors {
             println!(
                 "{:>8.4} {:>5} {:>6} {:<14} {:<13} {:>9.4} {:>9.4} {:>9.4} {:>8}",
-                b.params.omega,
+                b.params.get("omega").unwrap_or(f64::NAN),
                 a.label,
                 a.period,
                 a.record.class.as_str(),
@@ -495,7 +485,7 @@ pub fn basin(r: &gearscan::jobs::basin::BasinResult, out: &Path) {
         if u > 0 {
             println!(
                 "{:>8.4} {:>5} {:>6} {:<14} {:<13} {:>9} {:>9} {:>9.4} {:>8}",
-                b.params.omega,
+                b.params.get("omega").unwrap_or(f64::NAN),
                 -1,
                 "",
                 "(not settled)",
@@ -515,8 +505,8 @@ pub fn basin(r: &gearscan::jobs::basin::BasinResult, out: &Path) {
 
 /// Where the period (or class) changes along each sweep of a bifurcation
 /// map, then its size and timing.
-pub fn bifurcation(
-    r: &gearscan::analysis::sweep::SweepResult<Params>,
+pub fn bifurcation<P: Named>(
+    r: &gearscan::analysis::sweep::SweepResult<P>,
     summary: &Summary,
     files: &[PathBuf],
 ) {
@@ -536,8 +526,8 @@ pub fn bifurcation(
                 println!(
                     "{:<5} {:>9.4} → {:>9.4}  {:>3} → {:<3} {} → {}",
                     gearscan::plan::lines::direction_of(a.chain),
-                    a.params.omega,
-                    b.params.omega,
+                    a.params.get("omega").unwrap_or(f64::NAN),
+                    b.params.get("omega").unwrap_or(f64::NAN),
                     pa,
                     pb,
                     a.class.as_str(),
@@ -565,12 +555,17 @@ pub fn bifurcation(
 }
 
 /// One traced case: its steady state, the window, and the files.
-pub fn trace(r: &gearscan::jobs::trace::TraceResult, out: &Path) {
+pub fn trace<P: Named>(r: &gearscan::jobs::trace::TraceResult<P>, out: &Path) {
     let c = &r.case;
     let w = &r.window;
     println!(
         "ω = {}  status {}  class {}  period {}  x_rms {:.6}  regime {}",
-        c.params.omega, c.status, c.class, c.period, c.x_rms, c.regime
+        c.params.get("omega").unwrap_or(f64::NAN),
+        c.status,
+        c.class,
+        c.period,
+        c.x_rms,
+        c.regime
     );
     println!(
         "trace: periods {}..{} ({} samples per period), {} rows, {} steps (+{} rejected), {} in {:.3} s",

@@ -16,13 +16,14 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::models::Model;
 use crate::plan::scenario::Scenario;
 
 /// Name of the file naming the directory's scenario.
 pub const SCENARIO_FILE: &str = "scenario.json";
 
 /// A stable fingerprint of a scenario: FNV-1a (64 bit) of its JSON.
-pub fn fingerprint(s: &Scenario) -> String {
+pub fn fingerprint<M: Model>(s: &Scenario<M>) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in s.to_json().bytes() {
         h ^= u64::from(b);
@@ -31,16 +32,25 @@ pub fn fingerprint(s: &Scenario) -> String {
     format!("{h:016x}")
 }
 
-/// What `scenario.json` holds.
+/// What `scenario.json` holds: written with the typed scenario `S`, read
+/// back with the scenario as plain JSON (`S = serde_json::Value`), since a
+/// directory's model is known only once it is read.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct ScanInfo {
+pub struct ScanInfo<S = serde_json::Value> {
     pub fingerprint: String,
     /// Chunks of the whole scan (all shards).
     pub chunks: usize,
     /// Cases of the whole scan, before refinement.
     pub cases: usize,
     pub gearscan: String,
-    pub scenario: Scenario,
+    pub scenario: S,
+}
+
+impl ScanInfo {
+    /// The scenario's name, as the directory holds it.
+    pub fn name(&self) -> &str {
+        self.scenario["name"].as_str().unwrap_or("?")
+    }
 }
 
 /// One shard's finished chunks.
@@ -160,7 +170,14 @@ impl ScanDir {
     /// Open `dir` for `info`'s scan: a new or empty directory is set up; a
     /// directory holding the same scan is continued where the mode allows
     /// it; anything else is refused without touching it.
-    pub fn open(dir: &Path, info: ScanInfo, mode: Open) -> Result<Self> {
+    pub fn open<S: Serialize>(dir: &Path, typed: ScanInfo<S>, mode: Open) -> Result<Self> {
+        let info = ScanInfo {
+            fingerprint: typed.fingerprint.clone(),
+            chunks: typed.chunks,
+            cases: typed.cases,
+            gearscan: typed.gearscan.clone(),
+            scenario: serde_json::to_value(&typed.scenario).expect("a scenario serializes"),
+        };
         let refuse = |why: String| Error::OutputDir {
             path: dir.into(),
             why,
@@ -179,7 +196,7 @@ impl ScanDir {
             fs::create_dir_all(dir).map_err(|e| refuse(format!("cannot be created: {e}")))?;
             write_atomic(
                 &dir.join(SCENARIO_FILE),
-                serde_json::to_string_pretty(&info)
+                serde_json::to_string_pretty(&typed)
                     .expect("serializes")
                     .as_bytes(),
             )
@@ -193,7 +210,7 @@ impl ScanDir {
             if old.fingerprint != info.fingerprint {
                 return Err(refuse(format!(
                     "holds a different scenario (`{}`, fingerprint {}; this one is {}); {}",
-                    old.scenario.name,
+                    old.name(),
                     old.fingerprint,
                     info.fingerprint,
                     if mode.resume {

@@ -49,8 +49,10 @@ fn meta(harmonics: usize) -> Metadata {
     Metadata {
         scenario_json: r#"{"name":"test","omega":[0.5,0.6]}"#.into(),
         harmonics,
-        form: Form::Absolute.to_string(),
-        ste: Ste::Sine.to_string(),
+        labels: vec![
+            ("form", Form::Absolute.to_string()),
+            ("ste", Ste::Sine.to_string()),
+        ],
     }
 }
 
@@ -369,8 +371,10 @@ fn sample_tables() {
     let m = Metadata {
         scenario_json: r#"{"name":"sample","omega":[0.4,0.65]}"#.into(),
         harmonics: model.harmonics,
-        form: model.form.to_string(),
-        ste: model.ste.to_string(),
+        labels: vec![
+            ("form", model.form.to_string()),
+            ("ste", model.ste.to_string()),
+        ],
     };
     for (part, rs) in [("part-0", &recs[..3]), ("part-1", &recs[3..])] {
         write_cases(&out, part, rs, &m).unwrap();

@@ -12,9 +12,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::engine::batch::{Method, Periods, Settings};
 use crate::error::{Error, Result, nearest};
+use crate::models::duffing::DuffingParams;
+use crate::models::gear::Gear;
 use crate::models::gear::Params;
+use crate::models::pendulum::PendulumParams;
+use crate::models::{Fields, Model, ModelName, Named};
 use crate::plan::range::{Axis, Direction, Range};
-use crate::plan::scenario::{Scenario, Sweep};
+use crate::plan::scenario::{AnyScenario, Scenario, Sweep};
 
 /// A range in a file: `"start:stop:count"`, one number, or a table.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -48,6 +52,9 @@ struct File {
     name: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     description: Option<String>,
+    /// `gear` (the default), `duffing` or `pendulum`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    model: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
     params: Option<String>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -148,16 +155,55 @@ fn periods(name: &str, v: &PeriodsValue) -> Result<Periods> {
 }
 
 impl File {
-    fn into_scenario(self) -> Result<Scenario> {
-        let mut s = Scenario::from_preset(self.params.as_deref().unwrap_or("paper"))?;
+    fn into_scenario(self) -> Result<AnyScenario> {
+        let model = self
+            .model
+            .as_deref()
+            .unwrap_or("gear")
+            .parse::<ModelName>()?;
+        if model != ModelName::Gear {
+            for (key, given) in [
+                ("params", self.params.is_some()),
+                ("form", self.form.is_some()),
+                ("ste", self.ste.is_some()),
+            ] {
+                if given {
+                    return Err(Error::InvalidValue {
+                        name: key.into(),
+                        value: model.to_string(),
+                        why: "a key of the gear model; set the model's parameters in [set]".into(),
+                    });
+                }
+            }
+        }
+        Ok(match model {
+            ModelName::Gear => {
+                let mut s = Scenario::from_preset(self.params.as_deref().unwrap_or("paper"))?;
+                if let Some(f) = &self.form {
+                    s.model.form = f.parse()?;
+                }
+                if let Some(t) = &self.ste {
+                    s.model.ste = t.parse()?;
+                }
+                AnyScenario::Gear(self.apply(s)?)
+            }
+            ModelName::Duffing => AnyScenario::Duffing(self.apply(Scenario::new(
+                "duffing",
+                Default::default(),
+                DuffingParams::defaults(),
+            ))?),
+            ModelName::Pendulum => AnyScenario::Pendulum(self.apply(Scenario::new(
+                "pendulum",
+                Default::default(),
+                PendulumParams::defaults(),
+            ))?),
+        })
+    }
+
+    /// The keys every model shares, applied to `s`.
+    fn apply<M: Model>(self, mut s: Scenario<M>) -> Result<Scenario<M>> {
         if let Some(n) = self.name {
             s.name = n;
-        }
-        if let Some(f) = &self.form {
-            s.form = f.parse()?;
-        }
-        if let Some(t) = &self.ste {
-            s.ste = t.parse()?;
         }
         s.chunk_size = self.chunk_size;
         s.starts = self.starts.unwrap_or(0);
@@ -247,7 +293,7 @@ impl File {
         Ok(s)
     }
 
-    fn from_scenario(s: &Scenario, description: Option<&str>) -> File {
+    fn from_scenario(s: &Scenario<Gear>, description: Option<&str>) -> File {
         let base = Params::preset(&s.preset).unwrap_or_else(|_| Params::paper());
         let set = Params::names(s.params.harmonics())
             .into_iter()
@@ -268,9 +314,10 @@ impl File {
         File {
             name: Some(s.name.clone()),
             description: description.map(str::to_string),
+            model: None,
             params: Some(s.preset.clone()),
-            form: Some(s.form.to_string()),
-            ste: Some(s.ste.to_string()),
+            form: Some(s.model.form.to_string()),
+            ste: Some(s.model.ste.to_string()),
             chunk_size: s.chunk_size,
             starts: (s.starts > 0).then_some(s.starts),
             set,
@@ -332,7 +379,7 @@ fn toml_error(text: &str, e: &toml::de::Error) -> String {
 }
 
 /// Read a scenario from TOML text (`path` names it in messages).
-pub fn parse(text: &str, path: &Path) -> Result<Scenario> {
+pub fn parse(text: &str, path: &Path) -> Result<AnyScenario> {
     let file: File = toml::from_str(text).map_err(|e| Error::Scenario {
         path: path.into(),
         why: toml_error(text, &e),
@@ -343,15 +390,16 @@ pub fn parse(text: &str, path: &Path) -> Result<Scenario> {
         why: e.to_string(),
     })?;
     if !named {
-        s.name = path
+        let name = path
             .file_stem()
             .map_or("scenario".into(), |n| n.to_string_lossy().into_owned());
+        crate::with_scenario!(&mut s, |sc| sc.name = name);
     }
     Ok(s)
 }
 
 /// Read a scenario file.
-pub fn load(path: &Path) -> Result<Scenario> {
+pub fn load(path: &Path) -> Result<AnyScenario> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::Scenario {
         path: path.into(),
         why: format!("cannot read: {e}"),
@@ -360,7 +408,7 @@ pub fn load(path: &Path) -> Result<Scenario> {
 }
 
 /// A scenario as an editable TOML file.
-pub fn to_toml(s: &Scenario, description: Option<&str>) -> String {
+pub fn to_toml(s: &Scenario<Gear>, description: Option<&str>) -> String {
     let body = toml::to_string_pretty(&File::from_scenario(s, description))
         .expect("a scenario file serializes");
     format!("# gearscan scenario: edit and run with `gearscan scan FILE`.\n{body}")
@@ -403,7 +451,7 @@ pub const PRESETS: [(&str, &str); 8] = [
 ];
 
 /// A built-in scenario by name (see [`PRESETS`]).
-pub fn preset(name: &str) -> Result<Scenario> {
+pub fn preset(name: &str) -> Result<Scenario<Gear>> {
     let sweep = |omega: &str, line: Option<(&str, &str)>| -> Result<Sweep> {
         Ok(Sweep {
             omega: Range::parse("omega", omega)?,
@@ -440,10 +488,10 @@ pub fn preset(name: &str) -> Result<Scenario> {
     sc.name = name.into();
     sc.sweep = Some(s);
     match name {
-        "fig4b" => sc.form = crate::models::gear::Form::Absolute,
+        "fig4b" => sc.model.form = crate::models::gear::Form::Absolute,
         "fig6" => {
-            sc.ste = crate::models::gear::Ste::Parabolic;
-            sc.form = crate::models::gear::Form::Absolute;
+            sc.model.ste = crate::models::gear::Ste::Parabolic;
+            sc.model.form = crate::models::gear::Form::Absolute;
             sc.params.a = 10.1;
         }
         "fig7" => sc.params.f_p = 1.0,
@@ -463,7 +511,7 @@ mod tests {
             s.validate(false).unwrap();
             let text = to_toml(&s, Some(desc));
             let back = parse(&text, Path::new("x.toml")).unwrap();
-            assert_eq!(back, s, "{name}:\n{text}");
+            assert_eq!(back, AnyScenario::Gear(s), "{name}:\n{text}");
         }
     }
 

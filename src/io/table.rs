@@ -11,12 +11,10 @@ pub struct Metadata {
     pub scenario_json: String,
     /// Harmonics per family in the parameter columns (`k_a1` … `k_a{n}`).
     pub harmonics: usize,
-    /// The equation of motion of every case (the `form` column, as
-    /// [`crate::models::gear::Form`] displays it: `relative`, `absolute`).
-    pub form: String,
-    /// The STE shape of every case (the `ste` column, as [`crate::models::gear::Ste`]
-    /// displays it: `sine`, `parabolic`).
-    pub ste: String,
+    /// The string columns that identify every case's model, first after
+    /// `chain, index` in the `cases` table ([`crate::models::Model::labels`]:
+    /// `form` and `ste` for the gear model, `model` for the others).
+    pub labels: Vec<(&'static str, String)>,
 }
 
 impl Metadata {

@@ -16,7 +16,7 @@ use crate::error::{Error, Result};
 use crate::io::parquet;
 use crate::io::schema::basins::{attractors_columns, basins_columns};
 use crate::jobs;
-use crate::models::gear::Params;
+use crate::models::{Model, Named};
 use crate::plan::range::Range;
 use crate::plan::scenario::{MAX_CASES, Scenario};
 
@@ -61,7 +61,7 @@ impl Spec {
     }
 
     /// Check the ranges, tolerances and the size (`force` lifts the limit).
-    pub fn validate(&self, s: &Scenario, force: bool) -> Result<()> {
+    pub fn validate<M: Model>(&self, s: &Scenario<M>, force: bool) -> Result<()> {
         let bad = |name: &str, value: String, why: &str| {
             Err(Error::InvalidValue {
                 name: name.into(),
@@ -102,15 +102,15 @@ impl Spec {
 
 /// What a basin job produced.
 #[derive(Clone, Debug)]
-pub struct BasinResult {
+pub struct BasinResult<P> {
     pub grid: IcGrid,
     /// One per ω, in ascending order, labels continued.
-    pub basins: Vec<Basin<Params>>,
+    pub basins: Vec<Basin<P>>,
     pub files: Vec<PathBuf>,
     pub elapsed: Duration,
 }
 
-impl BasinResult {
+impl<P> BasinResult<P> {
     /// Initial conditions over all ω.
     pub fn ics(&self) -> usize {
         self.basins.iter().map(|b| b.outcomes.len()).sum()
@@ -132,16 +132,22 @@ impl BasinResult {
 /// `omega, label, period, regime, class, x_mean, x_rms, x_min, x_max,
 /// lyap_1, basin_fraction, count, x0, v0` (its first initial condition),
 /// `orbit_x, orbit_v` (its strobe orbit as JSON arrays).
-pub fn job(s: &Scenario, spec: &Spec, out: &Path, threads: usize) -> Result<BasinResult> {
+pub fn job<M: Model>(
+    s: &Scenario<M>,
+    spec: &Spec,
+    out: &Path,
+    threads: usize,
+) -> Result<BasinResult<M::Params>> {
     parquet::prepare_output_dir(out)?;
     let begin = Instant::now();
-    let points: Vec<Params> = spec
+    let points: Vec<M::Params> = spec
         .omega
         .values()
         .into_iter()
-        .map(|omega| Params {
-            omega,
-            ..s.params.clone()
+        .map(|omega| {
+            let mut p = s.params.clone();
+            p.set("omega", omega).expect("validated");
+            p
         })
         .collect();
     let m = jobs::model(s);

@@ -5,7 +5,6 @@
 pub mod basin;
 pub mod scan;
 pub mod trace;
-pub mod zoo;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -19,21 +18,17 @@ use crate::error::Result;
 use crate::io::parquet;
 use crate::io::schema::{self};
 use crate::io::table::{Column, Metadata, Values};
-use crate::models::gear::{Gear, Params};
+use crate::models::{Model, Named};
 use crate::plan;
 use crate::plan::scenario::Scenario;
 
-/// The gear model of a scenario, able to hold every case's harmonics.
-pub fn model(s: &Scenario) -> Gear {
-    Gear {
-        form: s.form,
-        ste: s.ste,
-        harmonics: plan::harmonics(s).max(1),
-    }
+/// The model of a scenario, able to hold every case's harmonics.
+pub fn model<M: Model>(s: &Scenario<M>) -> M {
+    M::build(&s.model, plan::harmonics(s).max(1))
 }
 
 /// One case: the scenario's parameters from its initial state.
-pub fn point(s: &Scenario) -> CaseRecord<Params> {
+pub fn point<M: Model>(s: &Scenario<M>) -> CaseRecord<M::Params> {
     let chains = [Chain {
         id: 0,
         points: vec![s.params.clone()],
@@ -79,17 +74,16 @@ impl Summary {
 }
 
 /// The metadata every file of a scenario's run carries.
-pub fn metadata(s: &Scenario) -> Metadata {
+pub fn metadata<M: Model>(s: &Scenario<M>) -> Metadata {
     Metadata {
         scenario_json: s.to_json(),
         harmonics: plan::harmonics(s).max(1),
-        form: s.form.to_string(),
-        ste: s.ste.to_string(),
+        labels: M::labels(&s.model),
     }
 }
 
 /// What a sweep scenario asks beyond its sweeps.
-pub fn analysis(s: &Scenario) -> crate::analysis::sweep::Analysis {
+pub fn analysis<M: Model>(s: &Scenario<M>) -> crate::analysis::sweep::Analysis {
     crate::analysis::sweep::Analysis {
         refine: s.sweep.as_ref().and_then(|sw| sw.refine),
         starts: s.starts,
@@ -97,7 +91,7 @@ pub fn analysis(s: &Scenario) -> crate::analysis::sweep::Analysis {
 }
 
 /// Run a sweep scenario in memory (nothing written).
-pub fn sweep(s: &Scenario, threads: usize) -> (SweepResult<Params>, Summary) {
+pub fn sweep<M: Model>(s: &Scenario<M>, threads: usize) -> (SweepResult<M::Params>, Summary) {
     let start = Instant::now();
     let lines = plan::sweep_lines(s);
     let sw = s.sweep.as_ref().expect("a sweep scenario");
@@ -120,11 +114,11 @@ pub fn sweep(s: &Scenario, threads: usize) -> (SweepResult<Params>, Summary) {
 
 /// Write one part of a sweep map's tables `cases`, `strobe`, `jumps`,
 /// `windows` (and `starts`, if the scenario has starts); returns the files.
-pub fn write_sweep_part(
+pub fn write_sweep_part<M: Model>(
     dir: &Path,
     part: &str,
-    s: &Scenario,
-    r: &SweepResult<Params>,
+    s: &Scenario<M>,
+    r: &SweepResult<M::Params>,
 ) -> Result<Vec<PathBuf>> {
     let meta = metadata(s);
     let line_name = s
@@ -163,7 +157,7 @@ pub fn write_sweep_part(
 
 /// The `attractors` and `label` columns of the cases of a scenario with
 /// starts (none without).
-fn attractor_columns(s: &Scenario, per_record: &[(u32, i64)]) -> Vec<Column> {
+fn attractor_columns<M: Model>(s: &Scenario<M>, per_record: &[(u32, i64)]) -> Vec<Column> {
     if s.starts == 0 {
         return Vec::new();
     }
@@ -181,15 +175,15 @@ fn attractor_columns(s: &Scenario, per_record: &[(u32, i64)]) -> Vec<Column> {
 
 /// Write the `starts` table: key columns, then the case columns of each
 /// start's record (without its internal chain numbering).
-fn write_starts(
+fn write_starts<P: Named>(
     dir: &Path,
     part: &str,
-    rows: &[StartRow<Params>],
+    rows: &[StartRow<P>],
     group: &str,
     with_point: bool,
     meta: &Metadata,
 ) -> Result<PathBuf> {
-    let records: Vec<CaseRecord<Params>> = rows.iter().map(|r| r.found.record.clone()).collect();
+    let records: Vec<CaseRecord<P>> = rows.iter().map(|r| r.found.record.clone()).collect();
     let mut cols = crate::io::schema::starts::key_columns(rows, group, with_point);
     cols.extend(
         schema::cases::cases_columns(&records, meta)?
@@ -201,12 +195,12 @@ fn write_starts(
 
 /// Write one part of a grid's tables `cases`, `strobe` (and `starts`, with
 /// `found` holding one entry per record); returns the files.
-pub fn write_grid_part(
+pub fn write_grid_part<M: Model>(
     dir: &Path,
     part: &str,
-    s: &Scenario,
-    records: &[CaseRecord<Params>],
-    found: &[crate::analysis::starts::Found<Params>],
+    s: &Scenario<M>,
+    records: &[CaseRecord<M::Params>],
+    found: &[crate::analysis::starts::Found<M::Params>],
 ) -> Result<Vec<PathBuf>> {
     let meta = metadata(s);
     let per_record: Vec<(u32, i64)> = found
@@ -233,14 +227,14 @@ pub fn write_grid_part(
 
 /// Time a small sample of the scenario's cases (every lane of every thread
 /// busy once); returns (cases, seconds).
-pub fn calibrate(s: &Scenario, threads: usize) -> (usize, f64) {
+pub fn calibrate<M: Model>(s: &Scenario<M>, threads: usize) -> (usize, f64) {
     let threads = if threads == 0 {
         rayon::current_num_threads()
     } else {
         threads
     };
     let n = (threads * crate::lanes::WIDTH).min(s.cases().max(1));
-    let all: Vec<Params> = match &s.sweep {
+    let all: Vec<M::Params> = match &s.sweep {
         Some(_) => plan::sweep_lines(s)
             .into_iter()
             .flat_map(|l| l.points)
@@ -252,11 +246,11 @@ pub fn calibrate(s: &Scenario, threads: usize) -> (usize, f64) {
     } else {
         s.cases()
     };
-    let chains: Vec<Chain<Params>> = (0..n)
+    let chains: Vec<Chain<M::Params>> = (0..n)
         .map(|k| {
             // Spread the sample evenly over the cases.
             let i = k * total / n;
-            let p = if s.sweep.is_some() {
+            let p: M::Params = if s.sweep.is_some() {
                 all[i].clone()
             } else {
                 plan::grid_case(s, i)

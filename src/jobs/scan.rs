@@ -25,7 +25,7 @@ use crate::io::manifest::{Open, ScanDir, ScanInfo, fingerprint};
 use crate::io::schema;
 use crate::jobs::{self, Summary};
 use crate::lanes::WIDTH;
-use crate::models::gear::Params;
+use crate::models::Model;
 use crate::plan;
 use crate::plan::lines::{self, Line};
 use crate::plan::scenario::Scenario;
@@ -81,7 +81,7 @@ pub fn part(id: usize) -> String {
 }
 
 /// The tables each chunk of `s` writes.
-fn tables(s: &Scenario) -> Vec<&'static str> {
+fn tables<M: Model>(s: &Scenario<M>) -> Vec<&'static str> {
     let mut t = vec!["cases", "strobe"];
     if s.sweep.is_some() {
         t.extend([schema::jumps::TABLE, "windows"]);
@@ -92,14 +92,14 @@ fn tables(s: &Scenario) -> Vec<&'static str> {
     t
 }
 
-fn chunk_files_exist(dir: &Path, s: &Scenario, id: usize) -> bool {
+fn chunk_files_exist<M: Model>(dir: &Path, s: &Scenario<M>, id: usize) -> bool {
     tables(s)
         .iter()
         .all(|t| dir.join(t).join(format!("{}.parquet", part(id))).is_file())
 }
 
 /// Run the scenario's chunks of this shard into `dir`.
-pub fn run(s: &Scenario, dir: &Path, o: &Options) -> Result<Outcome> {
+pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &Options) -> Result<Outcome> {
     let start = Instant::now();
     let chunks = plan::chunks(s);
     let info = ScanInfo {
@@ -133,7 +133,7 @@ pub fn run(s: &Scenario, dir: &Path, o: &Options) -> Result<Outcome> {
         }
     }
     let lines = plan::sweep_lines(s);
-    let chains_of = |c: usize| -> Vec<Chain<Params>> {
+    let chains_of = |c: usize| -> Vec<Chain<M::Params>> {
         match &s.sweep {
             Some(sw) => lines::chains(&lines[chunks[c].clone()], sw.direction),
             None => plan::grid_chunk_chains(s, chunks[c].clone()),
@@ -195,7 +195,7 @@ pub fn run(s: &Scenario, dir: &Path, o: &Options) -> Result<Outcome> {
         records.sort_by_key(|r| (r.chain, r.index));
         let written = match &s.sweep {
             Some(_) => {
-                let wave_lines: Vec<Line<Params>> = wave
+                let wave_lines: Vec<Line<M::Params>> = wave
                     .iter()
                     .flat_map(|&c| lines[chunks[c].clone()].iter().cloned())
                     .collect();
@@ -217,7 +217,7 @@ pub fn run(s: &Scenario, dir: &Path, o: &Options) -> Result<Outcome> {
             }
             None => {
                 let found = if s.starts > 0 {
-                    let points: Vec<crate::analysis::starts::Point<Params>> = records
+                    let points: Vec<crate::analysis::starts::Point<M::Params>> = records
                         .iter()
                         .map(|r| crate::analysis::starts::Point {
                             params: r.params.clone(),
@@ -254,18 +254,18 @@ fn in_lines(chain: u64, lines: &std::ops::Range<usize>) -> bool {
     lines.contains(&((chain / 2) as usize))
 }
 
-fn write_sweep_wave(
-    s: &Scenario,
+fn write_sweep_wave<M: Model>(
+    s: &Scenario<M>,
     sd: &mut ScanDir,
     wave: &[usize],
     chunks: &[std::ops::Range<usize>],
-    r: sweep::SweepResult<Params>,
+    r: sweep::SweepResult<M::Params>,
     out: &mut Outcome,
     o: &Options,
 ) -> Result<usize> {
     for &c in wave {
         let lr = &chunks[c];
-        let mine = |x: &CaseRecord<Params>| in_lines(x.chain, lr);
+        let mine = |x: &CaseRecord<M::Params>| in_lines(x.chain, lr);
         let piece = sweep::SweepResult {
             records: r.records.iter().filter(|x| mine(x)).cloned().collect(),
             attractors: r
@@ -307,14 +307,14 @@ fn write_sweep_wave(
     Ok(wave.len())
 }
 
-fn write_grid_wave(
-    s: &Scenario,
+fn write_grid_wave<M: Model>(
+    s: &Scenario<M>,
     sd: &mut ScanDir,
     wave: &[usize],
     chunks: &[std::ops::Range<usize>],
     (records, found): (
-        Vec<CaseRecord<Params>>,
-        Vec<crate::analysis::starts::Found<Params>>,
+        Vec<CaseRecord<M::Params>>,
+        Vec<crate::analysis::starts::Found<M::Params>>,
     ),
     out: &mut Outcome,
     o: &Options,
@@ -324,8 +324,8 @@ fn write_grid_wave(
         let keep: Vec<usize> = (0..records.len())
             .filter(|&i| cr.contains(&(records[i].chain as usize)))
             .collect();
-        let mine: Vec<CaseRecord<Params>> = keep.iter().map(|&i| records[i].clone()).collect();
-        let mine_found: Vec<crate::analysis::starts::Found<Params>> = if found.is_empty() {
+        let mine: Vec<CaseRecord<M::Params>> = keep.iter().map(|&i| records[i].clone()).collect();
+        let mine_found: Vec<crate::analysis::starts::Found<M::Params>> = if found.is_empty() {
             Vec::new()
         } else {
             keep.iter().map(|&i| found[i].clone()).collect()

@@ -5,13 +5,13 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use crate::engine::batch::{self, Chain, Periods, Settings};
-use crate::engine::oscillator::Oscillator;
+
 use crate::engine::record::{CaseRecord, Status};
 use crate::engine::trace::{Trace, trace};
 use crate::error::{Error, Result};
 use crate::io::{parquet, schema};
 use crate::jobs;
-use crate::models::gear::Params;
+use crate::models::{Model, Named};
 use crate::plan::scenario::Scenario;
 
 /// Most rows one trace may have (periods × per-period).
@@ -92,11 +92,11 @@ impl Window {
 
 /// What `gearscan trace` computed.
 #[derive(Clone, Debug)]
-pub struct TraceResult {
+pub struct TraceResult<P> {
     /// The case as the lane integrator ran it (transient, then at least
     /// `window.end` recorded periods): its strobe samples `first..end` are
     /// the `strobe` table.
-    pub case: CaseRecord<Params>,
+    pub case: CaseRecord<P>,
     pub trace: Trace,
     pub window: Window,
     pub files: Vec<PathBuf>,
@@ -124,13 +124,18 @@ pub struct TraceResult {
 /// phase 0); the strobe sample `k` is the row with period `k + 1` and phase
 /// 0. `strobe` columns as everywhere (`chain, index, omega, k, x, v`) for
 /// `k ∈ [first, end)`.
-pub fn job(s: &Scenario, window: Window, out: &Path) -> Result<TraceResult> {
+pub fn job<M: Model>(
+    s: &Scenario<M>,
+    window: Window,
+    out: &Path,
+) -> Result<TraceResult<M::Params>> {
+    let omega = s.params.get("omega")?;
     window.check()?;
     parquet::prepare_output_dir(out)?;
     let begin = Instant::now();
     let p = s.params.clone();
     let m = jobs::model(s);
-    let (n_t, n_s) = s.settings.periods(p.omega);
+    let (n_t, n_s) = s.settings.periods(omega);
     let lane_settings = Settings {
         transient: Periods::Fixed(n_t),
         record: Periods::Fixed(n_s.max(window.end)),
@@ -176,11 +181,7 @@ pub fn job(s: &Scenario, window: Window, out: &Path) -> Result<TraceResult> {
         window.per_period,
     );
     let meta = jobs::metadata(s);
-    let ste: Vec<(f64, f64)> = trace
-        .points
-        .iter()
-        .map(|q| m.ste_value(&p, q.tau))
-        .collect();
+    let ste: Vec<(f64, f64)> = trace.points.iter().map(|q| m.offset(&p, q.tau)).collect();
     let part = "part-00000";
     let columns = schema::trace::columns(&trace.points, window.first, &ste);
     let mut files = vec![parquet::write_table(
@@ -192,7 +193,7 @@ pub fn job(s: &Scenario, window: Window, out: &Path) -> Result<TraceResult> {
     )?];
     let lo = (window.first as usize).min(case.strobe.len());
     let hi = (window.end as usize).min(case.strobe.len());
-    let strobe = schema::strobe::samples_columns(&case, p.omega, lo as u32, &case.strobe[lo..hi]);
+    let strobe = schema::strobe::samples_columns(&case, omega, lo as u32, &case.strobe[lo..hi]);
     files.push(parquet::write_table(
         out,
         schema::strobe::TABLE,

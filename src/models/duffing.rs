@@ -5,14 +5,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::engine::oscillator::{Eval, Oscillator};
 use crate::lanes::Real;
-use crate::models::Named;
+use crate::models::{Fields, Model, model_tag};
 
 /// The forced Duffing oscillator `x″ + δx′ + αx + βx³ = γ cos ωt`.
 ///
 /// With β > 0 (hardening) its frequency response bends to the right and,
 /// for a large enough forcing, has a hysteresis window between two
 /// saddle-node frequencies that harmonic balance predicts.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Duffing;
 
 /// One case of [`Duffing`].
@@ -89,7 +89,7 @@ impl Oscillator for Duffing {
     }
 }
 
-impl Named for DuffingParams {
+impl Fields for DuffingParams {
     const MODEL: &'static str = "duffing";
     const NAMES: &'static [&'static str] = &["omega", "delta", "alpha", "beta", "gamma"];
     fn defaults() -> Self {
@@ -114,5 +114,21 @@ impl Named for DuffingParams {
     }
     fn problem(&self) -> Option<(&'static str, f64, &'static str)> {
         (self.omega <= 0.0).then_some(("omega", self.omega, "ω must be > 0"))
+    }
+}
+
+model_tag!(DuffingTag, "duffing");
+
+impl Model for Duffing {
+    const NAME: &'static str = "duffing";
+    type Setup = Setup;
+    fn build(_setup: &Setup, _harmonics: usize) -> Self {
+        Duffing
+    }
+    fn labels(_setup: &Setup) -> Vec<(&'static str, String)> {
+        vec![("model", "duffing".to_string())]
+    }
+    fn headline() -> &'static [&'static str] {
+        <DuffingParams as Fields>::NAMES
     }
 }

@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::engine::oscillator::{Eval, Oscillator};
 use crate::error::{Error, Result, nearest};
 use crate::lanes::Real;
+use crate::models::{Model, Named};
 
 /// Which equation of motion is integrated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Hash)]
@@ -271,8 +272,58 @@ fn check_value(name: &str, value: f64) -> Result<()> {
     }
 }
 
+impl Named for Params {
+    fn get(&self, name: &str) -> Result<f64> {
+        Params::get(self, name)
+    }
+    fn set(&mut self, name: &str, v: f64) -> Result<()> {
+        Params::set(self, name, v)
+    }
+    fn validate(&self) -> Result<()> {
+        Params::validate(self)
+    }
+    fn names(harmonics: usize) -> Vec<String> {
+        Params::names(harmonics)
+    }
+    fn harmonics(&self) -> usize {
+        Params::harmonics(self)
+    }
+}
+
+/// What a gear scenario fixes besides the parameters: the equation of
+/// motion and the STE shape (the scenario JSON's `form` and `ste`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct GearSetup {
+    pub form: Form,
+    pub ste: Ste,
+}
+
+impl Model for Gear {
+    const NAME: &'static str = "gear";
+    type Setup = GearSetup;
+    fn build(setup: &GearSetup, harmonics: usize) -> Self {
+        Gear {
+            form: setup.form,
+            ste: setup.ste,
+            harmonics: harmonics.max(1),
+        }
+    }
+    fn labels(setup: &GearSetup) -> Vec<(&'static str, String)> {
+        vec![
+            ("form", setup.form.to_string()),
+            ("ste", setup.ste.to_string()),
+        ]
+    }
+    fn headline() -> &'static [&'static str] {
+        &["omega", "f_p", "a"]
+    }
+    fn offset(&self, p: &Params, tau: f64) -> (f64, f64) {
+        self.ste_value(p, tau)
+    }
+}
+
 /// The gear model in one form with one STE shape, as an [`Oscillator`].
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gear {
     pub form: Form,
     pub ste: Ste,

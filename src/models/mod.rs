@@ -13,7 +13,9 @@ pub mod pendulum;
 pub mod protocols;
 
 use serde::Serialize;
+use serde::de::DeserializeOwned;
 
+use crate::engine::oscillator::Oscillator;
 use crate::error::{Error, Result, nearest};
 
 /// The models `--model` names.
@@ -22,6 +24,16 @@ pub enum ModelName {
     Gear,
     Duffing,
     Pendulum,
+}
+
+impl std::fmt::Display for ModelName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ModelName::Gear => "gear",
+            ModelName::Duffing => "duffing",
+            ModelName::Pendulum => "pendulum",
+        })
+    }
 }
 
 impl std::str::FromStr for ModelName {
@@ -43,9 +55,63 @@ impl std::str::FromStr for ModelName {
     }
 }
 
-/// A model's parameters, by name.
-pub trait Named: Clone + Send + Sync + std::fmt::Debug + Serialize {
-    /// The model's name (`--model`).
+/// A model the jobs can run: how a scenario names it and its fixed choices
+/// (`Setup`: the gear model's form and STE shape), how its parameters are
+/// named ([`Named`]), and the [`Oscillator`] the engine integrates for it.
+///
+/// Every job is generic over the model, chosen once where a scenario is
+/// read (an `AnyScenario` of the plan layer), so every model gets the same
+/// chunked, resumable, shardable runs and the same tables.
+pub trait Model: Oscillator<Params: Named> + Clone + std::fmt::Debug + 'static {
+    /// The model's name (`--model`, the scenario file's `model` key).
+    const NAME: &'static str;
+    /// What a scenario fixes besides the parameters, serialized in place
+    /// in the scenario's JSON (the gear model's `form` and `ste`).
+    type Setup: Clone + std::fmt::Debug + PartialEq + Send + Sync + Serialize + DeserializeOwned;
+
+    /// The oscillator of `setup`, able to hold cases of up to `harmonics`
+    /// harmonics per family.
+    fn build(setup: &Self::Setup, harmonics: usize) -> Self;
+    /// The string columns that identify the model of every case in the
+    /// `cases` table, first after `chain, index` (gear: `form`, `ste`;
+    /// the others: `model`).
+    fn labels(setup: &Self::Setup) -> Vec<(&'static str, String)>;
+    /// The parameters a one-line summary of a case shows.
+    fn headline() -> &'static [&'static str];
+    /// The offset (e, e′) between the observed x and the absolute
+    /// displacement y = x + e at in-period time τ (the gear model's STE; 0
+    /// for the others), for dense traces.
+    fn offset(&self, _p: &Self::Params, _tau: f64) -> (f64, f64) {
+        (0.0, 0.0)
+    }
+}
+
+/// A model's parameters, by name: the one interface through which flags,
+/// scenario files, grid axes, sweep lines and table columns reach them.
+pub trait Named:
+    Clone + Send + Sync + std::fmt::Debug + PartialEq + Serialize + DeserializeOwned
+{
+    /// The value of parameter `name`.
+    fn get(&self, name: &str) -> Result<f64>;
+    /// Set parameter `name`, checking the value where the model has a rule.
+    fn set(&mut self, name: &str, v: f64) -> Result<()>;
+    /// Check every value.
+    fn validate(&self) -> Result<()>;
+    /// Every parameter's name in column order, for up to `harmonics`
+    /// harmonics per family (models without harmonics ignore it).
+    fn names(harmonics: usize) -> Vec<String>;
+    /// Harmonics per family this case uses (1 for models without).
+    fn harmonics(&self) -> usize {
+        1
+    }
+}
+
+/// A model with a fixed list of scalar parameters: its [`Named`]
+/// interface follows from the list.
+pub trait Fields:
+    Clone + Send + Sync + std::fmt::Debug + PartialEq + Serialize + DeserializeOwned
+{
+    /// The model's name.
     const MODEL: &'static str;
     /// Every parameter's name, ω first.
     const NAMES: &'static [&'static str];
@@ -55,8 +121,9 @@ pub trait Named: Clone + Send + Sync + std::fmt::Debug + Serialize {
     fn field(&mut self, name: &str) -> Option<&mut f64>;
     /// Why a case cannot run, if it cannot.
     fn problem(&self) -> Option<(&'static str, f64, &'static str)>;
+}
 
-    /// The value of parameter `name`.
+impl<P: Fields> Named for P {
     fn get(&self, name: &str) -> Result<f64> {
         self.clone()
             .field(name)
@@ -64,13 +131,11 @@ pub trait Named: Clone + Send + Sync + std::fmt::Debug + Serialize {
             .ok_or_else(|| unknown::<Self>(name))
     }
 
-    /// Set parameter `name`.
     fn set(&mut self, name: &str, v: f64) -> Result<()> {
         *self.field(name).ok_or_else(|| unknown::<Self>(name))? = v;
         Ok(())
     }
 
-    /// Check every value.
     fn validate(&self) -> Result<()> {
         for &n in Self::NAMES {
             let v = self.get(n)?;
@@ -91,9 +156,13 @@ pub trait Named: Clone + Send + Sync + std::fmt::Debug + Serialize {
             None => Ok(()),
         }
     }
+
+    fn names(_harmonics: usize) -> Vec<String> {
+        Self::NAMES.iter().map(|s| s.to_string()).collect()
+    }
 }
 
-fn unknown<P: Named>(name: &str) -> Error {
+fn unknown<P: Fields>(name: &str) -> Error {
     Error::UnknownParameter {
         name: name.into(),
         hint: format!(
@@ -104,6 +173,30 @@ fn unknown<P: Named>(name: &str) -> Error {
         ),
     }
 }
+
+/// The name of a model whose setup is only its name: serialized as the
+/// scenario's `"model": "<name>"`.
+macro_rules! model_tag {
+    ($tag:ident, $name:literal) => {
+        #[doc = concat!("The `model = \"", $name, "\"` of a scenario.")]
+        #[derive(
+            Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize,
+        )]
+        pub enum $tag {
+            #[default]
+            #[serde(rename = $name)]
+            Tag,
+        }
+        /// The setup of this model in a scenario: its name.
+        #[derive(
+            Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize,
+        )]
+        pub struct Setup {
+            pub model: $tag,
+        }
+    };
+}
+pub(crate) use model_tag;
 
 #[cfg(test)]
 mod tests {

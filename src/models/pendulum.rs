@@ -6,14 +6,14 @@ use serde::{Deserialize, Serialize};
 use crate::engine::flow::Flow;
 use crate::engine::oscillator::{Eval, Oscillator};
 use crate::lanes::{Real, reduce_angle, sin_any};
-use crate::models::Named;
+use crate::models::{Fields, Model, model_tag};
 
 /// The driven damped pendulum `θ″ + δθ′ + k sin θ = τ + γ cos ωt`: a
 /// constant torque τ and a periodic drive γ. With γ = 0 it is the
 /// pendulum of basin-stability studies (δ = 0.1, k = 1, τ = 0.5: a stable
 /// rest state and a rotating limit cycle coexist); with τ = 0 and γ > 0 the
 /// classic forced pendulum with period doubling and chaos.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pendulum;
 
 /// One case of [`Pendulum`]. The first-order form ([`Flow`], for the
@@ -134,7 +134,7 @@ impl Flow<2> for Pendulum {
     }
 }
 
-impl Named for PendulumParams {
+impl Fields for PendulumParams {
     const MODEL: &'static str = "pendulum";
     const NAMES: &'static [&'static str] = &["omega", "delta", "k", "torque", "gamma"];
     fn defaults() -> Self {
@@ -163,5 +163,21 @@ impl Named for PendulumParams {
             return Some(("omega", self.omega, "ω must be > 0"));
         }
         (self.k <= 0.0).then_some(("k", self.k, "the restoring stiffness must be > 0"))
+    }
+}
+
+model_tag!(PendulumTag, "pendulum");
+
+impl Model for Pendulum {
+    const NAME: &'static str = "pendulum";
+    type Setup = Setup;
+    fn build(_setup: &Setup, _harmonics: usize) -> Self {
+        Pendulum
+    }
+    fn labels(_setup: &Setup) -> Vec<(&'static str, String)> {
+        vec![("model", "pendulum".to_string())]
+    }
+    fn headline() -> &'static [&'static str] {
+        <PendulumParams as Fields>::NAMES
     }
 }

@@ -10,12 +10,12 @@ pub mod range;
 pub mod scenario;
 
 use crate::engine::batch::Chain;
-use crate::models::gear::Params;
+use crate::models::{Model, Named};
 use crate::plan::scenario::Scenario;
 
 /// Grid case number `i` (row-major, first axis slowest), without building
 /// the others.
-pub fn grid_case(s: &Scenario, mut i: usize) -> Params {
+pub fn grid_case<M: Model>(s: &Scenario<M>, mut i: usize) -> M::Params {
     let mut p = s.params.clone();
     for axis in s.axes.iter().rev() {
         let n = axis.range.count;
@@ -27,12 +27,15 @@ pub fn grid_case(s: &Scenario, mut i: usize) -> Params {
 }
 
 /// One single-case chain per grid point.
-pub fn grid_chains(s: &Scenario) -> Vec<Chain<Params>> {
+pub fn grid_chains<M: Model>(s: &Scenario<M>) -> Vec<Chain<M::Params>> {
     grid_chunk_chains(s, 0..s.cases())
 }
 
 /// The single-case chains of grid cases `range`.
-pub fn grid_chunk_chains(s: &Scenario, range: std::ops::Range<usize>) -> Vec<Chain<Params>> {
+pub fn grid_chunk_chains<M: Model>(
+    s: &Scenario<M>,
+    range: std::ops::Range<usize>,
+) -> Vec<Chain<M::Params>> {
     range
         .map(|i| Chain {
             id: i as u64,
@@ -44,7 +47,7 @@ pub fn grid_chunk_chains(s: &Scenario, range: std::ops::Range<usize>) -> Vec<Cha
 
 /// The chunks of a scenario's work: ranges of line indices (sweep maps) or
 /// of case indices (grids), in id order.
-pub fn chunks(s: &Scenario) -> Vec<std::ops::Range<usize>> {
+pub fn chunks<M: Model>(s: &Scenario<M>) -> Vec<std::ops::Range<usize>> {
     let (n, size) = match &s.sweep {
         Some(sw) => (
             sw.line.as_ref().map_or(1, |a| a.range.count),
@@ -58,7 +61,7 @@ pub fn chunks(s: &Scenario) -> Vec<std::ops::Range<usize>> {
 }
 
 /// Highest harmonic any case of the scenario can have.
-pub fn harmonics(s: &Scenario) -> usize {
+pub fn harmonics<M: Model>(s: &Scenario<M>) -> usize {
     let mut p = s.params.clone();
     let axes = s
         .axes
@@ -72,7 +75,7 @@ pub fn harmonics(s: &Scenario) -> usize {
 
 /// The lines of a sweep scenario: one per value of the line parameter (one
 /// line if there is none), each with its cases at ascending ω.
-pub fn sweep_lines(s: &Scenario) -> Vec<crate::plan::lines::Line<Params>> {
+pub fn sweep_lines<M: Model>(s: &Scenario<M>) -> Vec<crate::plan::lines::Line<M::Params>> {
     let Some(sw) = &s.sweep else {
         return Vec::new();
     };
@@ -94,9 +97,10 @@ pub fn sweep_lines(s: &Scenario) -> Vec<crate::plan::lines::Line<Params>> {
                 value: v,
                 points: omegas
                     .iter()
-                    .map(|&w| Params {
-                        omega: w,
-                        ..base.clone()
+                    .map(|&w| {
+                        let mut p = base.clone();
+                        p.set("omega", w).expect("axes are validated");
+                        p
                     })
                     .collect(),
                 start: s.start,

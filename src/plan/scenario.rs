@@ -6,7 +6,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::engine::batch::{Method, Periods, Settings};
 use crate::error::{Error, Result};
-use crate::models::gear::{Form, Params, Ste};
+use crate::models::duffing::Duffing;
+use crate::models::gear::{Form, Gear, GearSetup, Params, Ste};
+use crate::models::pendulum::Pendulum;
+use crate::models::{Model, Named};
 use crate::plan::range::{Axis, Direction, Range};
 
 /// Grids larger than this many cases need `--force`.
@@ -30,17 +33,26 @@ pub struct Sweep {
     pub refine: Option<f64>,
 }
 
-/// Everything a run needs, checked.
+/// Everything a run needs, checked: a model `M` (the gear pair unless
+/// said otherwise) with its setup and parameters, the integration, and the
+/// grid or sweeps to run.
+///
+/// In JSON the model's setup sits in place (the gear model's `form` and
+/// `ste`; `"model": "duffing"` for the others), so the fingerprints of gear
+/// scenarios written before models were generic still hold.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Scenario {
+#[serde(bound(serialize = "", deserialize = ""))]
+pub struct Scenario<M: Model = Gear> {
     /// The scenario's name (a preset's name, or the file's).
     pub name: String,
-    /// Parameter preset the parameters started from (`paper`, `paper-light`).
+    /// Parameter preset the parameters started from (`paper`, `paper-light`;
+    /// the model's name for the other models).
     pub preset: String,
-    pub form: Form,
-    pub ste: Ste,
+    /// What the model fixes besides the parameters.
+    #[serde(flatten)]
+    pub model: M::Setup,
     /// Fixed parameters (axes override theirs).
-    pub params: Params,
+    pub params: M::Params,
     pub settings: Settings,
     /// Initial (x, x′) of every case (or chain); `None`: the static deflection.
     pub start: Option<(f64, f64)>,
@@ -53,7 +65,7 @@ pub struct Scenario {
     /// pure function of the scenario.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chunk_size: Option<usize>,
-    /// Extra initial conditions per parameter point ([`crate::analysis::starts`]);
+    /// Extra initial conditions per parameter point (multi-start, `--starts`);
     /// 0: none. Left out of the JSON when 0, so older fingerprints hold.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub starts: u32,
@@ -63,14 +75,16 @@ fn is_zero(n: &u32) -> bool {
     *n == 0
 }
 
-impl Scenario {
+impl Scenario<Gear> {
     /// A scenario on a preset's parameters with default settings.
     pub fn from_preset(preset: &str) -> Result<Self> {
         Ok(Scenario {
             name: preset.into(),
             preset: preset.into(),
-            form: Form::Relative,
-            ste: Ste::Sine,
+            model: GearSetup {
+                form: Form::Relative,
+                ste: Ste::Sine,
+            },
             params: Params::preset(preset)?,
             settings: Settings::default(),
             start: None,
@@ -79,6 +93,25 @@ impl Scenario {
             chunk_size: None,
             starts: 0,
         })
+    }
+}
+
+impl<M: Model> Scenario<M> {
+    /// A scenario of model `M` named `name` on `params` with default
+    /// settings and nothing to scan yet.
+    pub fn new(name: &str, model: M::Setup, params: M::Params) -> Self {
+        Scenario {
+            name: name.into(),
+            preset: M::NAME.into(),
+            model,
+            params,
+            settings: Settings::default(),
+            start: None,
+            axes: Vec::new(),
+            sweep: None,
+            chunk_size: None,
+            starts: 0,
+        }
     }
 
     /// Number of cases of the grid or of the sweeps (before refinement).
@@ -188,6 +221,40 @@ impl Scenario {
     /// The scenario as JSON, for file metadata.
     pub fn to_json(&self) -> String {
         serde_json::to_string(self).expect("a scenario serializes")
+    }
+}
+
+/// A scenario of any model: what the edge (flags, a scenario file, a
+/// directory's `scenario.json`) produces, so that the model is chosen once
+/// and every job then runs monomorphized for it ([`with_scenario!`](crate::with_scenario)).
+#[derive(Clone, Debug, PartialEq)]
+pub enum AnyScenario {
+    Gear(Scenario<Gear>),
+    Duffing(Scenario<Duffing>),
+    Pendulum(Scenario<Pendulum>),
+}
+
+/// `with_scenario!(any, |s| body)`: `body` with `s` bound to the typed
+/// scenario inside an [`AnyScenario`] (or a reference to one), for each
+/// model in turn.
+#[macro_export]
+macro_rules! with_scenario {
+    ($any:expr, |$s:ident| $body:expr) => {
+        match $any {
+            $crate::plan::scenario::AnyScenario::Gear($s) => $body,
+            $crate::plan::scenario::AnyScenario::Duffing($s) => $body,
+            $crate::plan::scenario::AnyScenario::Pendulum($s) => $body,
+        }
+    };
+}
+
+impl AnyScenario {
+    /// The model's name.
+    pub fn model_name(&self) -> &'static str {
+        fn name<M: Model>(_: &Scenario<M>) -> &'static str {
+            M::NAME
+        }
+        crate::with_scenario!(self, |s| name(s))
     }
 }
 

@@ -177,3 +177,54 @@ pub fn assert_close(a: &Record, b: &Record, x_tol: f64, lyap_tol: f64, what: &st
     assert!((sa - sb).abs() <= 1e-8, "{w}: λ₁ + λ₂ {sa} vs {sb}");
     worst
 }
+
+/// The rows of table `table` in `dir` as comparable keys (f64 by their
+/// bits, NaN equal to NaN), sorted: two runs agree when they wrote the same
+/// rows, whatever the chunking of the files. `None` if the table has no
+/// files.
+pub fn table_rows(dir: &std::path::Path, table: &str) -> Option<(Vec<String>, Vec<Vec<u64>>)> {
+    use gearscan::io::table::Values;
+    if gearscan::io::parquet::table_files(dir, table).ok()?.is_empty() {
+        return None;
+    }
+    let cols = gearscan::io::parquet::read_table(dir, table).expect("a readable table");
+    let names = cols.iter().map(|c| c.name.clone()).collect();
+    let n = cols.first().map_or(0, |c| c.values.len());
+    let hash = |s: &str| {
+        s.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+        })
+    };
+    let mut rows: Vec<Vec<u64>> = (0..n)
+        .map(|i| {
+            cols.iter()
+                .map(|c| match &c.values {
+                    Values::U32(v) => u64::from(v[i]),
+                    Values::U64(v) => v[i],
+                    Values::I64(v) => v[i] as u64,
+                    Values::F64(v) if v[i].is_nan() => f64::NAN.to_bits(),
+                    Values::F64(v) => v[i].to_bits(),
+                    Values::Str(v) => hash(&v[i]),
+                })
+                .collect()
+        })
+        .collect();
+    rows.sort();
+    Some((names, rows))
+}
+
+/// Assert that `a` and `b` hold the same rows in each of `tables` (see
+/// [`table_rows`]).
+pub fn assert_same_tables(a: &std::path::Path, b: &std::path::Path, tables: &[&str]) {
+    for t in tables {
+        let (ra, rb) = (table_rows(a, t), table_rows(b, t));
+        assert_eq!(ra.is_some(), rb.is_some(), "table {t} in only one of {a:?}, {b:?}");
+        if let (Some((na, ra)), Some((nb, rb))) = (ra, rb) {
+            assert_eq!(na, nb, "columns of {t}");
+            assert_eq!(ra.len(), rb.len(), "rows of {t}");
+            if let Some(i) = (0..ra.len()).find(|&i| ra[i] != rb[i]) {
+                panic!("{t}: sorted row {i} differs between {a:?} and {b:?}");
+            }
+        }
+    }
+}

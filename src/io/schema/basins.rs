@@ -4,7 +4,11 @@
 use crate::analysis::basin::{Attractor, Basin, IcGrid, Outcome};
 use crate::engine::record::CaseRecord;
 use crate::io::table::{Column, Values};
-use crate::models::gear::Params;
+
+fn omega<P: Named>(p: &P) -> f64 {
+    p.get("omega").expect("every model has ω")
+}
+use crate::models::Named;
 
 fn f64s(name: &str, v: Vec<f64>) -> Column {
     Column {
@@ -36,14 +40,14 @@ fn labels(name: &str, v: Vec<i64>) -> Column {
 }
 
 /// Columns of the `basins` table (see [`job`]).
-pub fn basins_columns(grid: &IcGrid, basins: &[Basin<Params>]) -> Vec<Column> {
+pub fn basins_columns<P: Named>(grid: &IcGrid, basins: &[Basin<P>]) -> Vec<Column> {
     let pts = grid.points();
-    let rows: Vec<(&Basin<Params>, usize, &Outcome)> = basins
+    let rows: Vec<(&Basin<P>, usize, &Outcome)> = basins
         .iter()
         .flat_map(|b| b.outcomes.iter().enumerate().map(move |(i, o)| (b, i, o)))
         .collect();
     vec![
-        f64s("omega", rows.iter().map(|r| r.0.params.omega).collect()),
+        f64s("omega", rows.iter().map(|r| omega(&r.0.params)).collect()),
         u32s("ix", rows.iter().map(|r| grid.cell(r.1).0 as u32).collect()),
         u32s("iv", rows.iter().map(|r| grid.cell(r.1).1 as u32).collect()),
         f64s("x0", rows.iter().map(|r| pts[r.1].0).collect()),
@@ -61,13 +65,13 @@ pub fn basins_columns(grid: &IcGrid, basins: &[Basin<Params>]) -> Vec<Column> {
 }
 
 /// Columns of the `attractors` table (see [`job`]).
-pub fn attractors_columns(grid: &IcGrid, basins: &[Basin<Params>]) -> Vec<Column> {
+pub fn attractors_columns<P: Named>(grid: &IcGrid, basins: &[Basin<P>]) -> Vec<Column> {
     let pts = grid.points();
-    let rows: Vec<(&Basin<Params>, &Attractor<Params>)> = basins
+    let rows: Vec<(&Basin<P>, &Attractor<P>)> = basins
         .iter()
         .flat_map(|b| b.attractors.iter().map(move |a| (b, a)))
         .collect();
-    let rec = |f: fn(&CaseRecord<Params>) -> f64| rows.iter().map(|r| f(&r.1.record)).collect();
+    let rec = |f: fn(&CaseRecord<P>) -> f64| rows.iter().map(|r| f(&r.1.record)).collect();
     let json = |f: fn(&(f64, f64)) -> f64| {
         rows.iter()
             .map(|r| {
@@ -77,7 +81,7 @@ pub fn attractors_columns(grid: &IcGrid, basins: &[Basin<Params>]) -> Vec<Column
             .collect()
     };
     vec![
-        f64s("omega", rows.iter().map(|r| r.0.params.omega).collect()),
+        f64s("omega", rows.iter().map(|r| omega(&r.0.params)).collect()),
         labels("label", rows.iter().map(|r| r.1.label).collect()),
         u32s("period", rows.iter().map(|r| r.1.period).collect()),
         strs(

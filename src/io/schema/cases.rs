@@ -10,7 +10,7 @@ use crate::engine::record::CaseRecord;
 use crate::error::{Error, Result};
 use crate::io::parquet::write_table;
 use crate::io::table::{Column, Metadata, Values};
-use crate::models::gear::Params;
+use crate::models::Named;
 
 /// Name of the table with one row per case.
 pub const TABLE: &str = "cases";
@@ -19,8 +19,8 @@ pub const TABLE: &str = "cases";
 ///
 /// Returns an error if a record has more harmonics than `meta.harmonics`,
 /// whose parameters would otherwise be silently left out.
-pub fn cases_columns(records: &[CaseRecord<Params>], meta: &Metadata) -> Result<Vec<Column>> {
-    type R = CaseRecord<Params>;
+pub fn cases_columns<P: Named>(records: &[CaseRecord<P>], meta: &Metadata) -> Result<Vec<Column>> {
+    type R<P> = CaseRecord<P>;
     if let Some(r) = records
         .iter()
         .find(|r| r.params.harmonics() > meta.harmonics.max(1))
@@ -35,18 +35,16 @@ pub fn cases_columns(records: &[CaseRecord<Params>], meta: &Metadata) -> Result<
             ),
         });
     }
-    let u64s = |name, f: fn(&R) -> u64| Column::of(name, records, f, Values::U64);
-    let u32s = |name, f: fn(&R) -> u32| Column::of(name, records, f, Values::U32);
-    let strs = |name, f: &dyn Fn(&R) -> String| Column::of(name, records, f, Values::Str);
-
-    let (form, ste) = (&meta.form, &meta.ste);
-    let mut cols = vec![
-        u64s("chain", |r| r.chain),
-        u32s("index", |r| r.index),
-        strs("form", &|_| form.clone()),
-        strs("ste", &|_| ste.clone()),
-    ];
-    for name in Params::names(meta.harmonics) {
+    let u64s = |name, f: fn(&R<P>) -> u64| Column::of(name, records, f, Values::U64);
+    let u32s = |name, f: fn(&R<P>) -> u32| Column::of(name, records, f, Values::U32);
+    let mut cols = vec![u64s("chain", |r| r.chain), u32s("index", |r| r.index)];
+    for (name, value) in &meta.labels {
+        cols.push(Column {
+            name: name.to_string(),
+            values: Values::Str(vec![value.clone(); records.len()]),
+        });
+    }
+    for name in P::names(meta.harmonics) {
         let values = records
             .iter()
             .map(|r| r.params.get(&name))
@@ -95,10 +93,10 @@ pub fn stat_columns<P>(records: &[CaseRecord<P>]) -> Vec<Column> {
 }
 
 /// Write `records` as `DIR/cases/<part>.parquet`; returns the file's path.
-pub fn write_cases(
+pub fn write_cases<P: Named>(
     dir: &Path,
     part: &str,
-    records: &[CaseRecord<Params>],
+    records: &[CaseRecord<P>],
     meta: &Metadata,
 ) -> Result<PathBuf> {
     write_cases_with(dir, part, Vec::new(), records, meta)
@@ -106,11 +104,11 @@ pub fn write_cases(
 
 /// [`write_cases`] with `extra` columns (one value per record) placed first,
 /// such as a sweep's `line` and `direction`.
-pub fn write_cases_with(
+pub fn write_cases_with<P: Named>(
     dir: &Path,
     part: &str,
     mut extra: Vec<Column>,
-    records: &[CaseRecord<Params>],
+    records: &[CaseRecord<P>],
     meta: &Metadata,
 ) -> Result<PathBuf> {
     if let Some(c) = extra.iter().find(|c| c.values.len() != records.len()) {

@@ -9,15 +9,15 @@ use crate::engine::record::CaseRecord;
 use crate::error::Result;
 use crate::io::parquet::write_table;
 use crate::io::table::{Column, Metadata, Values};
-use crate::models::gear::Params;
+use crate::models::Named;
 
 /// Name of the table with one row per stroboscopic sample.
 pub const TABLE: &str = "strobe";
 
 /// The columns of the `strobe` table: one row per sample of each record, in
 /// record order, `k` counting a record's samples from 0.
-pub fn strobe_columns(records: &[CaseRecord<Params>]) -> Vec<Column> {
-    strobe_columns_by(records, |p| p.omega)
+pub fn strobe_columns<P: Named>(records: &[CaseRecord<P>]) -> Vec<Column> {
+    strobe_columns_by(records, |p| p.get("omega").expect("every model has ω"))
 }
 
 /// [`strobe_columns`] for the records of any model, `omega` giving a
@@ -39,10 +39,10 @@ pub fn strobe_columns_by<P>(records: &[CaseRecord<P>], omega: impl Fn(&P) -> f64
 }
 
 /// Write the strobe samples of `records` as `DIR/strobe/<part>.parquet`.
-pub fn write_strobe(
+pub fn write_strobe<P: Named>(
     dir: &Path,
     part: &str,
-    records: &[CaseRecord<Params>],
+    records: &[CaseRecord<P>],
     meta: &Metadata,
 ) -> Result<PathBuf> {
     write_table(dir, TABLE, part, &strobe_columns(records), meta)
