@@ -489,10 +489,15 @@ fn bad_input_is_refused_with_one_line() {
         vec!["point", "--model", "duffing", "--set", "gama=1"],
         vec!["point", "--model", "duffing", "--omega", "-1"],
         vec!["point", "--model", "pendulum", "--preset", "paper"],
-        vec!["scan", "--model", "duffing", "--line", "f_p", "--values", "1:2:2"],
+        vec![
+            "scan", "--model", "duffing", "--line", "f_p", "--values", "1:2:2",
+        ],
         vec![
             "scan",
-            &toml("zoo-form.toml", "model = \"duffing\"\nform = \"absolute\"\n"),
+            &toml(
+                "zoo-form.toml",
+                "model = \"duffing\"\nform = \"absolute\"\n",
+            ),
         ],
         vec!["scan", "--model", "duffing", "--preset", "default"],
         vec![

@@ -260,14 +260,23 @@ fn duffing_scans_chunk_shard_and_resume_from_a_file_and_from_flags() {
     .unwrap();
     let whole = d.join("whole");
     let mut c = Command::new(BIN);
-    c.args(["scan", file.to_str().unwrap(), "--quiet", "--out"]).arg(&whole);
+    c.args(["scan", file.to_str().unwrap(), "--quiet", "--out"])
+        .arg(&whole);
     run_ok(c);
     let flags = |out: &Path, extra: &[&str]| {
         let mut c = Command::new(BIN);
-        c.args(["scan", "--model", "duffing", "--line", "gamma", "--values", "0.3:0.5:3"])
-            .args(["--omega", "0.9:1.5:31", "--quiet", "--out"])
-            .arg(out)
-            .args(extra);
+        c.args([
+            "scan",
+            "--model",
+            "duffing",
+            "--line",
+            "gamma",
+            "--values",
+            "0.3:0.5:3",
+        ])
+        .args(["--omega", "0.9:1.5:31", "--quiet", "--out"])
+        .arg(out)
+        .args(extra);
         c
     };
     let sharded = d.join("sharded");
@@ -281,13 +290,35 @@ fn duffing_scans_chunk_shard_and_resume_from_a_file_and_from_flags() {
     crate::common::assert_same_tables(&whole, &sharded, &tables);
     let cases = gearscan::io::parquet::read_table(&whole, "cases").unwrap();
     let names: Vec<&str> = cases.iter().map(|c| c.name.as_str()).collect();
-    assert_eq!(&names[..8], ["line", "direction", "chain", "index", "model", "omega", "delta", "alpha"]);
-    assert!(!names.contains(&"form") && !names.contains(&"f_p"), "{names:?}");
+    assert_eq!(
+        &names[..8],
+        [
+            "line",
+            "direction",
+            "chain",
+            "index",
+            "model",
+            "omega",
+            "delta",
+            "alpha"
+        ]
+    );
+    assert!(
+        !names.contains(&"form") && !names.contains(&"f_p"),
+        "{names:?}"
+    );
     let meta = gearscan::io::parquet::read_metadata(&whole, "cases").unwrap();
-    let json = &meta.iter().find(|(k, _)| k == "gearscan.scenario").unwrap().1;
+    let json = &meta
+        .iter()
+        .find(|(k, _)| k == "gearscan.scenario")
+        .unwrap()
+        .1;
     let v: serde_json::Value = serde_json::from_str(json).unwrap();
     assert_eq!(v["model"], "duffing");
-    assert!(v.get("form").is_none() && v["params"]["gamma"].is_number(), "{v}");
+    assert!(
+        v.get("form").is_none() && v["params"]["gamma"].is_number(),
+        "{v}"
+    );
     // The windows of the hysteresis: one per line at least for γ = 0.5.
     let windows = crate::common::table_rows(&whole, "windows").unwrap().1;
     assert!(!windows.is_empty());

@@ -184,7 +184,10 @@ pub fn assert_close(a: &Record, b: &Record, x_tol: f64, lyap_tol: f64, what: &st
 /// files.
 pub fn table_rows(dir: &std::path::Path, table: &str) -> Option<(Vec<String>, Vec<Vec<u64>>)> {
     use gearscan::io::table::Values;
-    if gearscan::io::parquet::table_files(dir, table).ok()?.is_empty() {
+    if gearscan::io::parquet::table_files(dir, table)
+        .ok()?
+        .is_empty()
+    {
         return None;
     }
     let cols = gearscan::io::parquet::read_table(dir, table).expect("a readable table");
@@ -218,7 +221,11 @@ pub fn table_rows(dir: &std::path::Path, table: &str) -> Option<(Vec<String>, Ve
 pub fn assert_same_tables(a: &std::path::Path, b: &std::path::Path, tables: &[&str]) {
     for t in tables {
         let (ra, rb) = (table_rows(a, t), table_rows(b, t));
-        assert_eq!(ra.is_some(), rb.is_some(), "table {t} in only one of {a:?}, {b:?}");
+        assert_eq!(
+            ra.is_some(),
+            rb.is_some(),
+            "table {t} in only one of {a:?}, {b:?}"
+        );
         if let (Some((na, ra)), Some((nb, rb))) = (ra, rb) {
             assert_eq!(na, nb, "columns of {t}");
             assert_eq!(ra.len(), rb.len(), "rows of {t}");
