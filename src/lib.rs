@@ -1,21 +1,21 @@
 //! gearscan: parameter scans of nonlinear gear dynamics at SIMD speed.
 //!
-//! The gear-pair model of `docs/MODEL.md` ([`model`]) is integrated by a
-//! lane-batched Runge–Kutta engine ([`integrator`], [`run`]) written once over
-//! a lane-generic real type ([`lanes`]): many cases advance side by side in
-//! SIMD lanes, each with its own adaptive step, spread over all cores.
-//! Each case reports its steady state ([`record::CaseRecord`]): time averages
-//! integrated with the solution, extremes located on the dense output, impact
-//! regime, strobe samples, period, Lyapunov exponents and a class.
+//! The gear-pair model of `docs/MODEL.md` ([`models::gear`]) and the
+//! reference models beside it are integrated by a lane-batched Runge–Kutta
+//! engine ([`engine`]) written once over a lane-generic real type
+//! ([`lanes`]): many cases advance side by side in SIMD lanes, each with its
+//! own adaptive step, spread over all cores. Each case reports its steady
+//! state ([`engine::record::CaseRecord`]): time averages integrated with the
+//! solution, extremes located on the dense output, impact regime, strobe
+//! samples, period, Lyapunov exponents and a class.
 //!
-//! Data flow: [`scenario::Scenario`] (validated input: flags, a preset or a
-//! TOML file, [`scenario_file`]) → [`plan`] (chains of cases, cut into
-//! chunks) → [`run`] (lane batches over rayon) → [`record::CaseRecord`] rows
-//! → analysis ([`sweep`]: jumps refined by bisection and coexistence windows;
-//! [`basin`]: attractor labels) → [`output`] (Parquet). [`scan`] runs a
-//! scenario's chunks into a directory that [`manifest`] keeps resumable and
-//! shardable; [`trace`] gives one case's dense time series and [`plot`]
-//! draws any result directory.
+//! The layers, top to bottom (`ARCHITECTURE.md` has the rules):
+//! [`jobs`] (what each command does, [`jobs::scan`] the one chunked,
+//! resumable, shardable runner) → [`io`] (scenario files, one schema per
+//! table, Parquet, the manifest) and [`plot`] → [`analysis`] (jumps,
+//! windows, labels, multi-start, basins) → [`plan`] (the validated
+//! [`plan::scenario::Scenario`], ranges, chains, chunks) → [`models`] →
+//! [`engine`] → [`lanes`], [`error`].
 //!
 //! ```
 //! use gearscan::models::gear::{Form, Gear, Params, Ste};

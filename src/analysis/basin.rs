@@ -9,11 +9,11 @@
 //! cases are then labelled by matching their strobe orbits ([`label`]), each
 //! attractor's first initial condition is run once more to observe it
 //! ([`Attractor::record`]), and over a range of ω the labels are carried
-//! from one value to the next ([`continue_labels`]).
+//! from one value to the next ([`continue_labels`](crate::analysis::continuation::continue_labels)).
 //!
 //! [`basin`] works for any [`Oscillator`] (the tests use the Duffing
-//! oscillator of [`crate::models::duffing`]); [`job`] runs a gear [`Scenario`] and
-//! writes the tables `basins` and `attractors`.
+//! oscillator of [`crate::models::duffing`]); `gearscan basin` (`jobs::basin`) runs a
+//! scenario and writes the tables `basins` and `attractors`.
 
 use serde::Serialize;
 
@@ -37,7 +37,7 @@ pub const ROUNDS: u32 = 4;
 /// sample's.
 pub const OBSERVE_RECORD: u32 = 400;
 /// Largest relative centroid distance at which an attractor at one ω
-/// continues one at the previous ω ([`continue_labels`]): the values of a
+/// continues one at the previous ω ([`continue_labels`](crate::analysis::continuation::continue_labels)): the values of a
 /// range should be close enough that an attractor moves by less than this
 /// fraction of its size from one to the next.
 pub const MATCH_TOL: f64 = 0.3;
@@ -92,9 +92,9 @@ pub struct Options {
     pub settings: Settings,
     /// Settling rounds in all (at least 1).
     pub rounds: u32,
-    /// Tolerance of attractor matching ([`same_attractor`]).
+    /// Tolerance of attractor matching ([`same_attractor`](crate::analysis::attractors::same_attractor)).
     pub tol: f64,
-    /// Continuation threshold ([`continue_labels`]).
+    /// Continuation threshold ([`continue_labels`](crate::analysis::continuation::continue_labels)).
     pub match_tol: f64,
     /// Periods recorded when a representative is observed.
     pub observe_record: u32,
@@ -235,7 +235,7 @@ pub fn basin<M: Oscillator>(
 
 /// The basins of one grid of starts at each parameter point of `points` (in
 /// order, e.g. ascending ω), each as [`basin`] computes it, with labels
-/// continued from each point to the next by [`continue_labels`].
+/// continued from each point to the next by [`continue_labels`](crate::analysis::continuation::continue_labels).
 ///
 /// The points are run in blocks of about [`BLOCK_STARTS`] starts, all of a
 /// block's rounds (and observations) together in lanes, which keeps the

@@ -57,9 +57,9 @@ pub enum OnOff {
 /// Model and integration flags shared by every command.
 #[derive(Args, Debug, Clone)]
 pub struct CaseArgs {
-    /// The model: gear (the gear pair, default), or a reference model of the
-    /// zoo: duffing, pendulum (`point`, `grid` and `sweep` only; set its
-    /// parameters by name with --set).
+    /// The model: gear (the gear pair, default), or a reference model:
+    /// duffing, pendulum (set its parameters by name with --set; a scenario
+    /// file names it with `model = "..."`).
     #[arg(long, value_parser = ["gear", "duffing", "pendulum"])]
     pub model: Option<String>,
     /// Scenario preset the flags start from (`gearscan presets` lists them):

@@ -18,13 +18,24 @@ use super::args::{
     SweepArgs, SweepFlags, TraceArgs,
 };
 
-/// ω of a new sweep when neither the preset nor the flags give one.
-fn default_sweep_omega<M: Model>() -> &'static str {
-    if M::NAME == "gear" {
+/// The scenario's sweep, or a new one in both directions over the model's
+/// default ω range (refined to `refine`) when neither the preset nor the
+/// flags give one.
+fn sweep_of<M: Model>(s: &mut Scenario<M>, refine: Option<f64>) -> Result<Sweep> {
+    if let Some(sw) = s.sweep.take() {
+        return Ok(sw);
+    }
+    let omega = if M::NAME == "gear" {
         "0.01:1:199"
     } else {
         "0.5:2:151"
-    }
+    };
+    Ok(Sweep {
+        omega: Range::parse("omega", omega)?,
+        line: None,
+        direction: Direction::Both,
+        refine,
+    })
 }
 
 fn periods(name: &str, text: &str) -> Result<Periods> {
@@ -280,15 +291,7 @@ impl SweepFlags {
     }
 
     fn apply_to<M: Model>(&self, s: &mut Scenario<M>) -> Result<()> {
-        let mut sw = match s.sweep.take() {
-            Some(sw) => sw,
-            None => Sweep {
-                omega: Range::parse("omega", default_sweep_omega::<M>())?,
-                line: None,
-                direction: Direction::Both,
-                refine: Some(scenario_file::REFINE_WIDTH),
-            },
-        };
+        let mut sw = sweep_of(s, Some(scenario_file::REFINE_WIDTH))?;
         if let Some(o) = &self.omega {
             sw.omega = Range::parse("omega", o)?;
         }
@@ -398,15 +401,7 @@ impl BifurcationArgs {
     }
 
     fn apply<M: Model>(&self, s: &mut Scenario<M>) -> Result<()> {
-        let mut sw = match s.sweep.take() {
-            Some(sw) => sw,
-            None => Sweep {
-                omega: Range::parse("omega", default_sweep_omega::<M>())?,
-                line: None,
-                direction: Direction::Both,
-                refine: None,
-            },
-        };
+        let mut sw = sweep_of(s, None)?;
         if let Some(o) = &self.omega {
             sw.omega = Range::parse("omega", o)?;
         }

@@ -28,7 +28,7 @@
 //! in a batch or the number of threads: results are bitwise reproducible for
 //! a given lane type. With `f64` as the lane type the same code is the scalar
 //! oracle; the vector types agree with it bitwise for fixed steps (Lorenz;
-//! the pendulum's [`sin_any`] is the same arithmetic in every lane type too)
+//! the pendulum's [`sin_any`](crate::lanes::sin_any) is the same arithmetic in every lane type too)
 //! and to rounding for adaptive steps, whose controller calls `ln`/`exp`
 //! (`std`'s for `f64`, `wide`'s polynomials for vectors).
 

@@ -3,8 +3,8 @@
 //!
 //! [`trace`] integrates one case of any [`Oscillator`] on the scalar path
 //! and samples it at `per_period` evenly spaced phases of every forcing
-//! period of a window; [`job`] does that for a gear [`Scenario`] and writes
-//! the tables `trace`, `strobe` and `cases`.
+//! period of a window; `gearscan trace` (`jobs::trace`) does that for a
+//! scenario and writes the tables `trace`, `strobe` and `cases`.
 //!
 //! Time is kept as in the lane integrator ([`crate::engine::batch`]): a period index
 //! and the in-period time τ ∈ [−T/2, T/2], τ = 0 at the strobe times. A

@@ -13,13 +13,8 @@
 //! `*.parquet` glob matches), synced, then renamed into place: a reader never
 //! sees half a file.
 //!
-//! The `cases` table ([`cases_columns`]): `chain, index, form, ste`, every
-//! parameter named as in docs/MODEL.md ([`Params::names`]), `x_mean, x_rms, x_std,
-//! x_min, x_max, regime, impacts_per_period, period, lyap_1, lyap_2,
-//! lyap_sum_residual, class, status, transient, record, steps, rejected,
-//! retaken, evals, x_end, v_end`. Columns that only some runs have (a sweep's `line` and
-//! `direction`) are prepended with [`write_cases_with`]. The `strobe` table
-//! ([`strobe_columns`]): `chain, index, omega, k, x, v`, one row per sample.
+//! Which columns each table has is the business of its schema
+//! ([`crate::io::schema`]); this module only writes and reads columns.
 //!
 //! [`read_table`] reads a table back (all its files, in name order) into the
 //! same [`Column`]s, and [`read_metadata`] a file's key-value metadata, so

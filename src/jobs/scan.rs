@@ -307,15 +307,15 @@ fn write_sweep_wave<M: Model>(
     Ok(wave.len())
 }
 
+/// A grid wave's records and, with starts, what each record's starts found.
+type GridWave<P> = (Vec<CaseRecord<P>>, Vec<crate::analysis::starts::Found<P>>);
+
 fn write_grid_wave<M: Model>(
     s: &Scenario<M>,
     sd: &mut ScanDir,
     wave: &[usize],
     chunks: &[std::ops::Range<usize>],
-    (records, found): (
-        Vec<CaseRecord<M::Params>>,
-        Vec<crate::analysis::starts::Found<M::Params>>,
-    ),
+    (records, found): GridWave<M::Params>,
     out: &mut Outcome,
     o: &Options,
 ) -> Result<usize> {

@@ -1,5 +1,5 @@
 //! The models the engine integrates, each implementing the engine's
-//! [`Oscillator`](crate::engine::oscillator::Oscillator) or
+//! [`Oscillator`] or
 //! [`Flow`](crate::engine::flow::Flow): the gear pair ([`gear`]), the Duffing
 //! oscillator ([`duffing`]), the driven damped pendulum ([`pendulum`]) and
 //! the Lorenz system ([`lorenz`]), with the published ensemble protocols

@@ -78,20 +78,13 @@ fn is_zero(n: &u32) -> bool {
 impl Scenario<Gear> {
     /// A scenario on a preset's parameters with default settings.
     pub fn from_preset(preset: &str) -> Result<Self> {
+        let setup = GearSetup {
+            form: Form::Relative,
+            ste: Ste::Sine,
+        };
         Ok(Scenario {
-            name: preset.into(),
             preset: preset.into(),
-            model: GearSetup {
-                form: Form::Relative,
-                ste: Ste::Sine,
-            },
-            params: Params::preset(preset)?,
-            settings: Settings::default(),
-            start: None,
-            axes: Vec::new(),
-            sweep: None,
-            chunk_size: None,
-            starts: 0,
+            ..Scenario::new(preset, setup, Params::preset(preset)?)
         })
     }
 }

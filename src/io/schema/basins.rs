@@ -39,7 +39,7 @@ fn labels(name: &str, v: Vec<i64>) -> Column {
     }
 }
 
-/// Columns of the `basins` table (see [`job`]).
+/// Columns of the `basins` table (see `jobs::basin::job`).
 pub fn basins_columns<P: Named>(grid: &IcGrid, basins: &[Basin<P>]) -> Vec<Column> {
     let pts = grid.points();
     let rows: Vec<(&Basin<P>, usize, &Outcome)> = basins
@@ -64,7 +64,7 @@ pub fn basins_columns<P: Named>(grid: &IcGrid, basins: &[Basin<P>]) -> Vec<Colum
     ]
 }
 
-/// Columns of the `attractors` table (see [`job`]).
+/// Columns of the `attractors` table (see `jobs::basin::job`).
 pub fn attractors_columns<P: Named>(grid: &IcGrid, basins: &[Basin<P>]) -> Vec<Column> {
     let pts = grid.points();
     let rows: Vec<(&Basin<P>, &Attractor<P>)> = basins

@@ -16,7 +16,6 @@ use crate::io::table::{Column, Values};
 use crate::plan::lines::direction_of;
 
 /// A column of `f(row)` for every row.
-
 pub(crate) fn f64s<T>(name: &str, rows: &[T], f: impl Fn(&T) -> f64) -> Column {
     Column {
         name: name.into(),
