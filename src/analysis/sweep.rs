@@ -19,7 +19,7 @@ use std::sync::atomic::AtomicBool;
 use crate::analysis::starts::{self, Point, StartRow};
 
 use crate::engine::batch::{Chain, Settings, collect, run_until};
-use crate::plan::lines::{Line, chains, direction_of};
+use crate::plan::lines::{ChainId, Line, chains, direction_of};
 use crate::plan::range::Direction;
 
 /// Tolerance of attractor comparison (relative to the orbit's size).
@@ -159,7 +159,7 @@ pub fn analyse<M: Oscillator>(
     let value = |chain: u64| {
         lines
             .iter()
-            .find(|l| l.id == chain / 2)
+            .find(|l| l.id == ChainId(chain).line())
             .map_or(f64::NAN, |l| l.value)
     };
     let by_chain = split_chains(&records);
@@ -184,7 +184,7 @@ pub fn analyse<M: Oscillator>(
         .iter()
         .zip(&brackets)
         .map(|((id, a, b, changed), &(lo, hi, _))| JumpRow {
-            line: id / 2,
+            line: ChainId(*id).line(),
             direction: direction_of(*id),
             line_value: value(*id),
             omega_before: omega(&a.params),
@@ -198,8 +198,10 @@ pub fn analyse<M: Oscillator>(
         .collect();
     let mut windows = Vec::new();
     for l in lines {
-        let up = by_chain.iter().find(|c| c[0].chain == 2 * l.id);
-        let down = by_chain.iter().find(|c| c[0].chain == 2 * l.id + 1);
+        let up = by_chain.iter().find(|c| c[0].chain == ChainId::up(l.id).0);
+        let down = by_chain
+            .iter()
+            .find(|c| c[0].chain == ChainId::down(l.id).0);
         let (Some(up), Some(down)) = (up, down) else {
             continue;
         };
@@ -270,12 +272,12 @@ type Starts<P> = BTreeMap<(u64, u32), (starts::Found<P>, Vec<(u64, Side)>)>;
 
 /// The (line, ascending ω index) of a sweep record.
 fn point_of<P>(lines: &[Line<P>], r: &CaseRecord<P>) -> (u64, u32) {
-    let line = r.chain / 2;
+    let line = ChainId(r.chain).line();
     let n = lines
         .iter()
         .find(|l| l.id == line)
         .map_or(0, |l| l.points.len() as u32);
-    let k = if r.chain % 2 == 0 {
+    let k = if ChainId(r.chain).is_up() {
         r.index
     } else {
         n - 1 - r.index

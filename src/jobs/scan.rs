@@ -27,7 +27,7 @@ use crate::jobs::{self, Summary};
 use crate::lanes::WIDTH;
 use crate::models::Model;
 use crate::plan;
-use crate::plan::lines::{self, Line};
+use crate::plan::lines::{self, ChainId, Line};
 use crate::plan::scenario::Scenario;
 
 /// Something a run reports while it works.
@@ -251,7 +251,7 @@ pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &Options) -> Result<Outcome
 }
 
 fn in_lines(chain: u64, lines: &std::ops::Range<usize>) -> bool {
-    lines.contains(&((chain / 2) as usize))
+    lines.contains(&(ChainId(chain).line() as usize))
 }
 
 fn write_sweep_wave<M: Model>(

@@ -17,9 +17,38 @@ pub struct Line<P> {
     pub start: Option<(f64, f64)>,
 }
 
-/// "up" or "down": the direction of chain `id`.
+/// The id of a sweep chain: its line and direction, stored as
+/// `2·line + 0` (up) or `2·line + 1` (down) in the records' and tables'
+/// `chain`, so that ids are a pure function of the scenario.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct ChainId(pub u64);
+
+impl ChainId {
+    /// The up-sweep of line `line`.
+    pub fn up(line: u64) -> Self {
+        ChainId(2 * line)
+    }
+    /// The down-sweep of line `line`.
+    pub fn down(line: u64) -> Self {
+        ChainId(2 * line + 1)
+    }
+    /// The line the chain sweeps.
+    pub fn line(self) -> u64 {
+        self.0 / 2
+    }
+    /// True for an up-sweep.
+    pub fn is_up(self) -> bool {
+        self.0 % 2 == 0
+    }
+    /// "up" or "down".
+    pub fn direction(self) -> &'static str {
+        if self.is_up() { "up" } else { "down" }
+    }
+}
+
+/// "up" or "down": the direction of sweep chain `chain`.
 pub fn direction_of(chain: u64) -> &'static str {
-    if chain % 2 == 0 { "up" } else { "down" }
+    ChainId(chain).direction()
 }
 
 /// The chains of a sweep map.
@@ -28,14 +57,14 @@ pub fn chains<P: Clone>(lines: &[Line<P>], direction: Direction) -> Vec<Chain<P>
     for l in lines {
         if direction != Direction::Down {
             out.push(Chain {
-                id: 2 * l.id,
+                id: ChainId::up(l.id).0,
                 points: l.points.clone(),
                 start: l.start,
             });
         }
         if direction != Direction::Up {
             out.push(Chain {
-                id: 2 * l.id + 1,
+                id: ChainId::down(l.id).0,
                 points: l.points.iter().rev().cloned().collect(),
                 start: l.start,
             });

@@ -13,7 +13,7 @@ pub mod windows;
 use crate::analysis::sweep::Side;
 use crate::engine::record::CaseRecord;
 use crate::io::table::{Column, Values};
-use crate::plan::lines::direction_of;
+use crate::plan::lines::{ChainId, direction_of};
 
 /// A column of `f(row)` for every row.
 pub(crate) fn f64s<T>(name: &str, rows: &[T], f: impl Fn(&T) -> f64) -> Column {
@@ -67,7 +67,7 @@ pub fn line_columns<P>(
     vec![
         Column {
             name: "line".into(),
-            values: Values::U64(rep(&|r| r.chain / 2)),
+            values: Values::U64(rep(&|r| ChainId(r.chain).line())),
         },
         Column {
             name: "direction".into(),
