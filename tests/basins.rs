@@ -5,9 +5,9 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use assert_cmd::cargo::cargo_bin_cmd;
-use gearscan::analysis::basin::{self, Basin, IcGrid, Options};
+use gearscan::analysis::basin::{self, Basin, BasinOptions, IcGrid};
 use gearscan::engine::batch::{Periods, Settings};
-use gearscan::jobs::trace::Window;
+use gearscan::jobs::trace::TraceWindow;
 use gearscan::models::duffing::{Duffing, DuffingParams};
 use gearscan::models::gear::{Form, Gear, Params, Ste};
 use gearscan::plan::range::Range;
@@ -47,7 +47,7 @@ fn by_size<P>(b: &Basin<P>) -> Vec<(f64, f64)> {
 
 #[test]
 fn duffing_window_has_two_attractors_with_stable_fractions() {
-    let opts = Options::new(&Settings::default());
+    let opts = BasinOptions::new(&Settings::default());
     let p = duffing(1.22);
     let fractions: Vec<Vec<(f64, f64)>> = [20, 40]
         .iter()
@@ -99,7 +99,7 @@ const P3: [(f64, f64); 3] = [
 fn period_3_orbit_phases_get_one_label() {
     let p = period_3_case();
     let model = Gear::new(Form::Relative, Ste::Sine, [&p]);
-    let mut opts = Options::new(&Settings::default());
+    let mut opts = BasinOptions::new(&Settings::default());
     opts.settings.transient = Periods::Fixed(0);
     let b = basin::basin(&model, &opts, &p, &P3, 0);
     let labels: Vec<i64> = b.outcomes.iter().map(|o| o.label).collect();
@@ -124,7 +124,7 @@ fn labels_do_not_depend_on_the_thread_count() {
     let mut p = Params::preset("paper-light").unwrap();
     p.omega = 0.78;
     let model = Gear::new(Form::Relative, Ste::Sine, [&p]);
-    let opts = Options::new(&Settings::default());
+    let opts = BasinOptions::new(&Settings::default());
     let g = IcGrid {
         x0: Range {
             start: -2.0,
@@ -157,7 +157,7 @@ fn labels_do_not_depend_on_the_thread_count() {
 
 #[test]
 fn continuation_keeps_the_label_of_each_branch() {
-    let opts = Options::new(&Settings::default());
+    let opts = BasinOptions::new(&Settings::default());
     let points: Vec<DuffingParams> = [1.19, 1.21, 1.23, 1.25].map(duffing).to_vec();
     let starts = grid(-5.0, 5.0, 16).points();
     let mut bs: Vec<Basin<DuffingParams>> = points
@@ -233,7 +233,7 @@ fn fresh(name: &str) -> PathBuf {
 
 /// Every phase-0 row of the trace (after the first) against the lane
 /// integrator's strobe sample at that time.
-fn assert_trace_hits_strobe(s: &Scenario, window: Window, name: &str) {
+fn assert_trace_hits_strobe(s: &Scenario, window: TraceWindow, name: &str) {
     let dir = fresh(name);
     let r = gearscan::jobs::trace::job(s, window, &dir).unwrap();
     assert_eq!(r.case.status, gearscan::engine::record::Status::Ok);
@@ -271,7 +271,7 @@ fn assert_trace_hits_strobe(s: &Scenario, window: Window, name: &str) {
 
 #[test]
 fn trace_at_the_strobe_times_equals_the_strobe_samples() {
-    let w = |a, b, n| Window {
+    let w = |a, b, n| TraceWindow {
         first: a,
         end: b,
         per_period: n,
@@ -299,7 +299,7 @@ fn trace_columns_are_consistent() {
     s.model.ste = Ste::Parabolic;
     s.params.a = 10.1;
     let dir = fresh("columns");
-    let w = Window {
+    let w = TraceWindow {
         first: 1,
         end: 3,
         per_period: 8,

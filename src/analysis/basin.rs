@@ -5,7 +5,7 @@
 //! Every initial condition (x0, x0′) at phase 0 is one single-case
 //! [`Chain`]; all of them run side by side in lanes ([`crate::engine::batch`]). A case
 //! that has not settled after one round (transient + record) continues from
-//! where it stopped for another round, up to [`Options::rounds`]. Settled
+//! where it stopped for another round, up to [`BasinOptions::rounds`]. Settled
 //! cases are then labelled by matching their strobe orbits ([`label`]), each
 //! attractor's first initial condition is run once more to observe it
 //! ([`Attractor::record`]), and over a range of ω the labels are carried
@@ -83,7 +83,7 @@ impl IcGrid {
 
 /// How the initial conditions of a basin are integrated and judged.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Options {
+pub struct BasinOptions {
     /// One settling round: its transient and record, tolerances and the
     /// Lyapunov switch. (Keep the exponents on: their error control refines
     /// the steps where x crosses the backlash edge, which makes the strobe
@@ -100,11 +100,11 @@ pub struct Options {
     pub observe_record: u32,
 }
 
-impl Options {
+impl BasinOptions {
     /// The defaults of this module on `settings` (tolerances, Lyapunov
     /// switch), with a [`TRANSIENT`] + [`RECORD`] round.
     pub fn new(settings: &Settings) -> Self {
-        Options {
+        BasinOptions {
             settings: Settings {
                 transient: Periods::Fixed(TRANSIENT),
                 record: Periods::Fixed(RECORD),
@@ -120,7 +120,7 @@ impl Options {
 
 /// What one initial condition settled on.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Outcome {
+pub struct Settled {
     /// Attractor label (from 1), or [`UNSETTLED`].
     pub label: i64,
     /// Period of its last round ([`period_of`]; 0: not periodic).
@@ -146,7 +146,7 @@ pub struct Attractor<P> {
     /// Index of its first initial condition (its representative).
     pub ic: usize,
     /// The representative observed once more from its settled state: one
-    /// round's transient, then max([`Options::observe_record`], the round's
+    /// round's transient, then max([`BasinOptions::observe_record`], the round's
     /// record) periods (its first start's last round instead, should that
     /// observation of a periodic attractor not settle).
     pub record: CaseRecord<P>,
@@ -160,7 +160,7 @@ pub struct Attractor<P> {
 pub struct Basin<P> {
     pub params: P,
     /// One per initial condition, in the order given.
-    pub outcomes: Vec<Outcome>,
+    pub outcomes: Vec<Settled>,
     /// In label order.
     pub attractors: Vec<Attractor<P>>,
     /// Cases integrated (every round of every initial condition, and the
@@ -187,7 +187,7 @@ impl<P> Basin<P> {
 /// The basins of `starts` (initial (x, x′) at phase 0) at the parameters
 /// `p`, on `threads` threads (0: all cores).
 ///
-/// Returns one [`Outcome`] per start, in order, and the attractors in label
+/// Returns one [`Settled`] per start, in order, and the attractors in label
 /// order. No case aborts the run: a start that diverges, stalls or has not
 /// settled after the last round is labelled [`UNSETTLED`].
 ///
@@ -203,7 +203,7 @@ impl<P> Basin<P> {
 ///    ones are matched by the region their strobe samples fill).
 /// 3. Observation. Each label's first start is run once more from its
 ///    settled state: one round's transient, then
-///    max([`Options::observe_record`], the round's record) periods. The
+///    max([`BasinOptions::observe_record`], the round's record) periods. The
 ///    observation is what the label is known by (its `record` and `orbit`),
 ///    so that a chaotic attractor is judged on hundreds of samples, not one
 ///    round's.
@@ -223,7 +223,7 @@ impl<P> Basin<P> {
 /// strobe orbits matched directly instead of a recurrence grid.
 pub fn basin<M: Oscillator>(
     model: &M,
-    opts: &Options,
+    opts: &BasinOptions,
     p: &M::Params,
     starts: &[(f64, f64)],
     threads: usize,
@@ -242,7 +242,7 @@ pub fn basin<M: Oscillator>(
 /// lanes full where one point alone would leave a tail.
 pub fn basins<M: Oscillator>(
     model: &M,
-    opts: &Options,
+    opts: &BasinOptions,
     points: &[M::Params],
     starts: &[(f64, f64)],
     threads: usize,
@@ -262,7 +262,7 @@ pub const BLOCK_STARTS: usize = 50_000;
 /// [`basin`] at every point of `points`, all in lanes together.
 fn block<M: Oscillator>(
     model: &M,
-    opts: &Options,
+    opts: &BasinOptions,
     points: &[M::Params],
     starts: &[(f64, f64)],
     threads: usize,
@@ -345,7 +345,7 @@ fn block<M: Oscillator>(
 /// 3 and 4 of [`basin`]).
 #[allow(clippy::too_many_arguments)]
 fn assemble<P: Clone>(
-    opts: &Options,
+    opts: &BasinOptions,
     p: &P,
     records: &[CaseRecord<P>],
     spent: &[(u32, u32)],
@@ -393,11 +393,11 @@ fn assemble<P: Clone>(
         }
     };
     let labels: Vec<i64> = labels.into_iter().map(new_label).collect();
-    let outcomes: Vec<Outcome> = records
+    let outcomes: Vec<Settled> = records
         .iter()
         .zip(&labels)
         .zip(spent)
-        .map(|((r, &label), &(periods, rounds))| Outcome {
+        .map(|((r, &label), &(periods, rounds))| Settled {
             label,
             period: period_of(r, opts.tol),
             class: r.class,
@@ -439,7 +439,7 @@ type Known<'a, P> = Option<(&'a CaseRecord<P>, Vec<(f64, f64)>)>;
 /// state (`records[k · n + i]`); returns the observations in `reps` order.
 fn observe<M: Oscillator>(
     model: &M,
-    opts: &Options,
+    opts: &BasinOptions,
     points: &[M::Params],
     records: &[CaseRecord<M::Params>],
     n: usize,

@@ -101,7 +101,7 @@ pub struct Start<P> {
 
 /// What the starts found at one point.
 #[derive(Clone, Debug)]
-pub struct Found<P> {
+pub struct PointStarts<P> {
     /// Distinct attractors among the anchors and the starts.
     pub attractors: u32,
     /// Starts that did not settle.
@@ -121,7 +121,7 @@ pub fn run<M: Oscillator>(
     threads: usize,
     stop: &AtomicBool,
     on_case: &(dyn Fn() + Sync),
-) -> Option<Vec<Found<M::Params>>> {
+) -> Option<Vec<PointStarts<M::Params>>> {
     let ics: Vec<Vec<(f64, f64)>> = points
         .iter()
         .map(|p| {
@@ -173,7 +173,7 @@ pub fn run<M: Oscillator>(
                     .collect();
                 let (labels, first) = label(&all, TOL);
                 let (anchor_labels, start_labels) = labels.split_at(p.anchors.len());
-                Found {
+                PointStarts {
                     attractors: first.len() as u32,
                     unsettled: start_labels.iter().filter(|&&l| l == UNSETTLED).count() as u32,
                     anchor_labels: anchor_labels.to_vec(),
@@ -205,7 +205,7 @@ pub struct StartRow<P> {
 }
 
 /// The rows of `found` (one per point, keyed by `keys`).
-pub fn rows<P: Clone>(keys: &[(u64, u32)], found: &[Found<P>]) -> Vec<StartRow<P>> {
+pub fn rows<P: Clone>(keys: &[(u64, u32)], found: &[PointStarts<P>]) -> Vec<StartRow<P>> {
     keys.iter()
         .zip(found)
         .flat_map(|(&(group, point), f)| {

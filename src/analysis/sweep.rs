@@ -246,7 +246,8 @@ pub fn analyse<M: Oscillator>(
         let mut keys: Vec<&(u64, u32)> = found.keys().collect();
         keys.sort();
         let keys: Vec<(u64, u32)> = keys.into_iter().copied().collect();
-        let f: Vec<starts::Found<M::Params>> = keys.iter().map(|k| found[k].0.clone()).collect();
+        let f: Vec<starts::PointStarts<M::Params>> =
+            keys.iter().map(|k| found[k].0.clone()).collect();
         (per_record, starts::rows(&keys, &f))
     } else {
         (Vec::new(), Vec::new())
@@ -268,7 +269,7 @@ pub fn analyse<M: Oscillator>(
 
 /// Per point (line, ω index): what its starts found, and its anchors (chain
 /// id and steady state) in anchor order.
-type Starts<P> = BTreeMap<(u64, u32), (starts::Found<P>, Vec<(u64, Side)>)>;
+type Starts<P> = BTreeMap<(u64, u32), (starts::PointStarts<P>, Vec<(u64, Side)>)>;
 
 /// The (line, ascending ω index) of a sweep record.
 fn point_of<P>(lines: &[Line<P>], r: &CaseRecord<P>) -> (u64, u32) {
@@ -379,7 +380,7 @@ fn start_windows<M: Oscillator>(
 }
 
 /// A jump found on the grid: chain id, the cases before and after, what changed.
-type Found<P> = (u64, CaseRecord<P>, CaseRecord<P>, String);
+type Bracket<P> = (u64, CaseRecord<P>, CaseRecord<P>, String);
 
 /// Records grouped by chain (the input is in (chain, index) order).
 fn split_chains<P>(records: &[CaseRecord<P>]) -> Vec<&[CaseRecord<P>]> {
@@ -393,7 +394,7 @@ fn split_chains<P>(records: &[CaseRecord<P>]) -> Vec<&[CaseRecord<P>]> {
 fn bisect<M: Oscillator>(
     model: &M,
     settings: &Settings,
-    found: &[Found<M::Params>],
+    found: &[Bracket<M::Params>],
     width: f64,
     threads: usize,
     stop: &AtomicBool,

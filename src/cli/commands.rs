@@ -119,7 +119,7 @@ fn write_run<M: Model>(
     .context("installing the signal handler")?;
     let title = format!("{what} `{}` → {}", s.name, out.display());
     let progress = progress::Progress::new(flags.quiet, title);
-    let o = jobs::scan::Options {
+    let o = jobs::scan::RunOptions {
         threads,
         resume: flags.resume,
         shard,

@@ -283,7 +283,7 @@ pub fn resume_command(out: &Path, (i, n): (usize, usize)) -> String {
 pub fn outcome<M: Model>(
     what: &str,
     s: &Scenario<M>,
-    o: &gearscan::jobs::scan::Outcome,
+    o: &gearscan::jobs::scan::RunReport,
     out: &Path,
     shard: (usize, usize),
 ) {

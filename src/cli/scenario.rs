@@ -421,14 +421,14 @@ impl BifurcationArgs {
 
 impl TraceArgs {
     /// The one-case scenario and the window.
-    pub fn scenario(&self) -> Result<(AnyScenario, gearscan::jobs::trace::Window)> {
+    pub fn scenario(&self) -> Result<(AnyScenario, gearscan::jobs::trace::TraceWindow)> {
         let mut s = self.case.scenario(None, "paper")?;
         with_scenario!(&mut s, |sc| {
             sc.sweep = None;
             set_value(sc, "omega", self.omega)?;
             sc.validate(false)
         })?;
-        let w = gearscan::jobs::trace::Window::parse(&self.periods, self.per_period)?;
+        let w = gearscan::jobs::trace::TraceWindow::parse(&self.periods, self.per_period)?;
         Ok((s, w))
     }
 }

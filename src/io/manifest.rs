@@ -265,7 +265,7 @@ impl ScanDir {
 }
 
 /// Progress of the scan in `dir`, from its manifests.
-pub struct Status {
+pub struct DirStatus {
     pub info: ScanInfo,
     pub manifests: Vec<Manifest>,
     /// Chunks finished by any shard.
@@ -273,7 +273,7 @@ pub struct Status {
 }
 
 /// Read the progress of the scan in `dir`.
-pub fn status(dir: &Path) -> Result<Status> {
+pub fn status(dir: &Path) -> Result<DirStatus> {
     let info = read_info(dir)?.ok_or_else(|| Error::OutputDir {
         path: dir.into(),
         why: "holds no gearscan scan (no scenario.json)".into(),
@@ -283,7 +283,7 @@ pub fn status(dir: &Path) -> Result<Status> {
         .iter()
         .flat_map(|m| m.finished.iter().copied())
         .collect();
-    Ok(Status {
+    Ok(DirStatus {
         info,
         manifests,
         finished,

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use serde::Serialize;
 
 use crate::analysis::basin::{
-    Basin, GRID_POINTS, IcGrid, MATCH_TOL, OBSERVE_RECORD, Options, RANGE_GRID_POINTS, ROUNDS,
+    Basin, BasinOptions, GRID_POINTS, IcGrid, MATCH_TOL, OBSERVE_RECORD, RANGE_GRID_POINTS, ROUNDS,
     basins, response_grid,
 };
 use crate::analysis::labels::TOL;
@@ -162,7 +162,7 @@ pub fn job<M: Model>(
             }
         }
     };
-    let opts = Options {
+    let opts = BasinOptions {
         settings: s.settings.clone(),
         rounds: spec.rounds,
         tol: spec.tol,

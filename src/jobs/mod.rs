@@ -200,7 +200,7 @@ pub fn write_grid_part<M: Model>(
     part: &str,
     s: &Scenario<M>,
     records: &[CaseRecord<M::Params>],
-    found: &[crate::analysis::starts::Found<M::Params>],
+    found: &[crate::analysis::starts::PointStarts<M::Params>],
 ) -> Result<Vec<PathBuf>> {
     let meta = metadata(s);
     let per_record: Vec<(u32, i64)> = found

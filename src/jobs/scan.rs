@@ -47,7 +47,7 @@ pub enum Event {
 }
 
 /// How to run.
-pub struct Options<'a> {
+pub struct RunOptions<'a> {
     /// Worker threads (0: all cores).
     pub threads: usize,
     /// Continue a scan in its directory, skipping finished chunks.
@@ -61,7 +61,7 @@ pub struct Options<'a> {
 
 /// What a run did.
 #[derive(Debug, Default)]
-pub struct Outcome {
+pub struct RunReport {
     pub summary: Summary,
     /// Jumps and windows of the chunks written by this run.
     pub jumps: Vec<JumpRow>,
@@ -99,7 +99,7 @@ fn chunk_files_exist<M: Model>(dir: &Path, s: &Scenario<M>, id: usize) -> bool {
 }
 
 /// Run the scenario's chunks of this shard into `dir`.
-pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &Options) -> Result<Outcome> {
+pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &RunOptions) -> Result<RunReport> {
     let start = Instant::now();
     let chunks = plan::chunks(s);
     let info = ScanInfo {
@@ -162,9 +162,9 @@ pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &Options) -> Result<Outcome
     };
     // Enough chains per wave to refill every lane of every thread once.
     let target = 2 * threads * WIDTH;
-    let mut out = Outcome {
+    let mut out = RunReport {
         chunks_total: chunks.len(),
-        ..Outcome::default()
+        ..RunReport::default()
     };
     let mut next = 0;
     while next < todo.len() {
@@ -260,8 +260,8 @@ fn write_sweep_wave<M: Model>(
     wave: &[usize],
     chunks: &[std::ops::Range<usize>],
     r: sweep::SweepResult<M::Params>,
-    out: &mut Outcome,
-    o: &Options,
+    out: &mut RunReport,
+    o: &RunOptions,
 ) -> Result<usize> {
     for &c in wave {
         let lr = &chunks[c];
@@ -308,7 +308,10 @@ fn write_sweep_wave<M: Model>(
 }
 
 /// A grid wave's records and, with starts, what each record's starts found.
-type GridWave<P> = (Vec<CaseRecord<P>>, Vec<crate::analysis::starts::Found<P>>);
+type GridWave<P> = (
+    Vec<CaseRecord<P>>,
+    Vec<crate::analysis::starts::PointStarts<P>>,
+);
 
 fn write_grid_wave<M: Model>(
     s: &Scenario<M>,
@@ -316,8 +319,8 @@ fn write_grid_wave<M: Model>(
     wave: &[usize],
     chunks: &[std::ops::Range<usize>],
     (records, found): GridWave<M::Params>,
-    out: &mut Outcome,
-    o: &Options,
+    out: &mut RunReport,
+    o: &RunOptions,
 ) -> Result<usize> {
     for &c in wave {
         let cr = &chunks[c];
@@ -325,7 +328,7 @@ fn write_grid_wave<M: Model>(
             .filter(|&i| cr.contains(&(records[i].chain as usize)))
             .collect();
         let mine: Vec<CaseRecord<M::Params>> = keep.iter().map(|&i| records[i].clone()).collect();
-        let mine_found: Vec<crate::analysis::starts::Found<M::Params>> = if found.is_empty() {
+        let mine_found: Vec<crate::analysis::starts::PointStarts<M::Params>> = if found.is_empty() {
             Vec::new()
         } else {
             keep.iter().map(|&i| found[i].clone()).collect()

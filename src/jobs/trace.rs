@@ -19,7 +19,7 @@ pub const MAX_ROWS: usize = 50_000_000;
 
 /// Which periods to trace and how finely.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Window {
+pub struct TraceWindow {
     /// First traced period, counted from the end of the transient (0: the
     /// first recorded period).
     pub first: u32,
@@ -29,7 +29,7 @@ pub struct Window {
     pub per_period: u32,
 }
 
-impl Window {
+impl TraceWindow {
     /// Parse `A:B` (periods A..B) with `per_period` samples each, checking it.
     pub fn parse(periods: &str, per_period: u32) -> Result<Self> {
         let err = |why: &str| Error::Parse {
@@ -45,7 +45,7 @@ impl Window {
                 .parse::<u32>()
                 .map_err(|_| err("periods are whole numbers"))
         };
-        let w = Window {
+        let w = TraceWindow {
             first: num(a)?,
             end: num(b)?,
             per_period,
@@ -98,7 +98,7 @@ pub struct TraceResult<P> {
     /// the `strobe` table.
     pub case: CaseRecord<P>,
     pub trace: Trace,
-    pub window: Window,
+    pub window: TraceWindow,
     pub files: Vec<PathBuf>,
     pub elapsed: Duration,
 }
@@ -126,7 +126,7 @@ pub struct TraceResult<P> {
 /// `k ∈ [first, end)`.
 pub fn job<M: Model>(
     s: &Scenario<M>,
-    window: Window,
+    window: TraceWindow,
     out: &Path,
 ) -> Result<TraceResult<M::Params>> {
     let omega = s.params.get("omega")?;
@@ -222,12 +222,12 @@ mod tests {
 
     #[test]
     fn windows_parse_and_refuse_nonsense() {
-        let w = Window::parse("2:5", 10).unwrap();
+        let w = TraceWindow::parse("2:5", 10).unwrap();
         assert_eq!((w.first, w.end, w.periods()), (2, 5, 3));
         for bad in ["5:2", "3:3", "a:b", "3", "-1:2"] {
-            assert!(Window::parse(bad, 10).is_err(), "{bad}");
+            assert!(TraceWindow::parse(bad, 10).is_err(), "{bad}");
         }
-        assert!(Window::parse("0:2", 0).is_err());
+        assert!(TraceWindow::parse("0:2", 0).is_err());
         assert_eq!(
             [
                 schema::trace::contact(-1.0),

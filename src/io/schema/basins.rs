@@ -1,7 +1,7 @@
 //! The `basins` table (one row per ω and initial condition) and the
 //! `attractors` table (one row per ω and label) of `gearscan basin`.
 
-use crate::analysis::basin::{Attractor, Basin, IcGrid, Outcome};
+use crate::analysis::basin::{Attractor, Basin, IcGrid, Settled};
 use crate::engine::record::CaseRecord;
 use crate::io::table::{Column, Values};
 
@@ -42,7 +42,7 @@ fn labels(name: &str, v: Vec<i64>) -> Column {
 /// Columns of the `basins` table (see `jobs::basin::job`).
 pub fn basins_columns<P: Named>(grid: &IcGrid, basins: &[Basin<P>]) -> Vec<Column> {
     let pts = grid.points();
-    let rows: Vec<(&Basin<P>, usize, &Outcome)> = basins
+    let rows: Vec<(&Basin<P>, usize, &Settled)> = basins
         .iter()
         .flat_map(|b| b.outcomes.iter().enumerate().map(move |(i, o)| (b, i, o)))
         .collect();
