@@ -1,17 +1,18 @@
 //! Basins of attraction, label continuation, traces, and the `basin`,
 //! `bifurcation` and `trace` commands.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::collections::{BTreeMap, BTreeSet};
 
-use assert_cmd::cargo::cargo_bin_cmd;
 use gearscan::analysis::basin::{self, Basin, BasinOptions, IcGrid};
 use gearscan::engine::batch::{Periods, Settings};
+use gearscan::io::parquet::read_table;
 use gearscan::jobs::trace::TraceWindow;
 use gearscan::models::duffing::{Duffing, DuffingParams};
 use gearscan::models::gear::{Form, Gear, Params, Ste};
 use gearscan::plan::range::Range;
 use gearscan::plan::scenario::Scenario;
+
+use crate::common::{check_tables, floats, fresh, gearscan, ints, scenario, stdout, strs, uints};
 
 /// The hardening Duffing oscillator with a hysteresis window
 /// ω ∈ (1.171, 1.263) by harmonic balance.
@@ -217,20 +218,6 @@ fn continuation_keeps_the_label_of_each_branch() {
     assert_eq!(labels(&seq[2]), [5, 6]);
 }
 
-fn scenario(preset: &str, omega: f64) -> Scenario {
-    let mut s = gearscan::io::scenario_file::preset(preset).unwrap();
-    s.sweep = None;
-    s.params.omega = omega;
-    s
-}
-
-/// A fresh, not yet existing directory under the system temp dir.
-fn fresh(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gearscan-basins-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
 /// Every phase-0 row of the trace (after the first) against the lane
 /// integrator's strobe sample at that time.
 fn assert_trace_hits_strobe(s: &Scenario, window: TraceWindow, name: &str) {
@@ -324,58 +311,6 @@ fn trace_columns_are_consistent() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-fn gearscan() -> assert_cmd::Command {
-    cargo_bin_cmd!("gearscan")
-}
-
-fn stdout(args: &[&str]) -> String {
-    let out = gearscan().args(args).output().expect("runs");
-    assert!(
-        out.status.success(),
-        "gearscan {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).expect("utf-8")
-}
-
-/// `scripts/check_tables.py` on `tables` of `dir`; returns its stdout.
-fn check_tables(dir: &Path, tables: &[&str]) -> String {
-    let out = Command::new("python3")
-        .arg(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/scripts/check_tables.py"
-        ))
-        .arg(dir)
-        .arg("--tables")
-        .args(tables)
-        .output()
-        .expect("python3 runs (see the README's set-up)");
-    assert!(
-        out.status.success(),
-        "check_tables.py failed:\n{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-/// One DuckDB query's rows, as text.
-fn duckdb(sql: &str) -> String {
-    let out = Command::new("python3")
-        .args([
-            "-c",
-            &format!("import duckdb; print(duckdb.sql({sql:?}).fetchall())"),
-        ])
-        .output()
-        .expect("python3 runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).trim().to_string()
-}
-
 #[test]
 fn basin_command_writes_basins_and_attractors() {
     let dir = fresh("cli-basin");
@@ -395,24 +330,47 @@ fn basin_command_writes_basins_and_attractors() {
     ]);
     assert!(text.contains("72 initial conditions"), "{text}");
     assert!(text.contains("cases/s"), "{text}");
-    check_tables(&dir, &["basins", "attractors"]);
-    let q = format!(
-        "select count(*), count(distinct label), min(label) > 0 from '{d}/basins/*.parquet'"
+    check_tables(&dir, &["basins", "attractors"], None);
+    // 72 starts, two labels, none unsettled.
+    let basins = read_table(&dir, "basins").unwrap();
+    let labels = ints(&basins, "label");
+    let distinct: BTreeSet<i64> = labels.iter().copied().collect();
+    assert_eq!(
+        (labels.len(), distinct.len(), labels.iter().all(|&l| l > 0)),
+        (72, 2, true),
+        "{labels:?}"
     );
-    assert_eq!(duckdb(&q), "[(72, 2, True)]");
-    let q = format!(
-        "select period, round(x_rms, 2), count from '{d}/attractors/*.parquet' order by period"
-    );
-    let rows = duckdb(&q);
+    // By period: the upper period-1 orbit first, then the lower period 2.
+    let attractors = read_table(&dir, "attractors").unwrap();
+    let period = uints(&attractors, "period");
+    let round2 = |x: f64| (x * 100.0).round() / 100.0;
+    let mut rows: Vec<(u64, f64)> = period
+        .iter()
+        .zip(floats(&attractors, "x_rms"))
+        .map(|(&p, &x)| (p, round2(x)))
+        .collect();
+    rows.sort_by_key(|r| r.0);
     assert!(
-        rows.starts_with("[(1, 3.16, ") && rows.contains("(2, 1.08, "),
-        "{rows}"
+        rows.first() == Some(&(1, 3.16)) && rows.contains(&(2, 1.08)),
+        "(period, x_rms): {rows:?}"
     );
-    let q = format!(
-        "select round(sum(basin_fraction), 9), sum(count), bool_and(len(orbit_x::JSON::DOUBLE[]) = period) \
-         from '{d}/attractors/*.parquet'"
+    // The fractions add up to one, the counts to the starts, and each orbit
+    // has one point a period.
+    let fractions: f64 = floats(&attractors, "basin_fraction").iter().sum();
+    let counts: u64 = uints(&attractors, "count").iter().sum();
+    let orbits_fit = strs(&attractors, "orbit_x")
+        .iter()
+        .zip(&period)
+        .all(|(o, &p)| {
+            serde_json::from_str::<Vec<f64>>(o)
+                .expect("a JSON array")
+                .len() as u64
+                == p
+        });
+    assert_eq!(
+        ((fractions * 1e9).round() / 1e9, counts, orbits_fit),
+        (1.0, 72, true)
     );
-    assert_eq!(duckdb(&q), "[(1.0, 72, True)]");
     // The default grid is sized to the response; the directory must be new.
     let out = gearscan()
         .args(["basin", "--omega", "0.78", "--out", d])
@@ -439,20 +397,33 @@ fn basin_command_across_omega_continues_labels() {
         "--out",
         d,
     ]);
-    check_tables(&dir, &["basins", "attractors"]);
-    // The upper period-1 branch keeps one label across ω, as does the lower one.
-    let q = format!(
-        "select period = 1, count(distinct label), count(*) from '{d}/attractors/*.parquet' \
-         group by all order by all"
-    );
-    assert_eq!(duckdb(&q), "[(False, 1, 3), (True, 1, 3)]");
-    let q = format!("select count(*), count(distinct omega) from '{d}/basins/*.parquet'");
-    assert_eq!(duckdb(&q), "[(144, 3)]");
+    check_tables(&dir, &["basins", "attractors"], None);
+    // The upper period-1 branch keeps one label across ω, as does the lower
+    // one: (period = 1, distinct labels, rows) by group.
+    let attractors = read_table(&dir, "attractors").unwrap();
+    let mut groups: BTreeMap<bool, (BTreeSet<i64>, usize)> = BTreeMap::new();
+    for (&p, &l) in uints(&attractors, "period")
+        .iter()
+        .zip(ints(&attractors, "label"))
+    {
+        let g = groups.entry(p == 1).or_default();
+        g.0.insert(l);
+        g.1 += 1;
+    }
+    let groups: Vec<(bool, usize, usize)> = groups
+        .into_iter()
+        .map(|(one, (labels, n))| (one, labels.len(), n))
+        .collect();
+    assert_eq!(groups, [(false, 1, 3), (true, 1, 3)]);
+    let basins = read_table(&dir, "basins").unwrap();
+    let omega = floats(&basins, "omega");
+    let omegas: BTreeSet<u64> = omega.iter().map(|w| w.to_bits()).collect();
+    assert_eq!((omega.len(), omegas.len()), (144, 3));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
-fn bifurcation_and_trace_commands_write_their_tables() {
+fn bifurcation_command_writes_its_tables() {
     let dir = fresh("cli-bif");
     let d = dir.to_str().unwrap();
     let text = stdout(&[
@@ -469,11 +440,17 @@ fn bifurcation_and_trace_commands_write_their_tables() {
     assert!(text.contains("period changes"), "{text}");
     // The lower branch doubles on the down-sweep side before chaos.
     assert!(text.contains("2 → 4") || text.contains("4 → 2"), "{text}");
-    check_tables(&dir, &["cases", "strobe", "jumps", "windows"]);
-    let q = format!("select count(*), count(distinct omega) from '{d}/strobe/*.parquet'");
-    assert_eq!(duckdb(&q), "[(336, 7)]");
+    check_tables(&dir, &["cases", "strobe", "jumps", "windows"], None);
+    // 24 samples at each of the 7 ω, both directions.
+    let strobe = read_table(&dir, "strobe").unwrap();
+    let omega = floats(&strobe, "omega");
+    let omegas: BTreeSet<u64> = omega.iter().map(|w| w.to_bits()).collect();
+    assert_eq!((omega.len(), omegas.len()), (336, 7));
     std::fs::remove_dir_all(&dir).unwrap();
+}
 
+#[test]
+fn trace_command_writes_its_tables() {
     let dir = fresh("cli-trace");
     let d = dir.to_str().unwrap();
     let text = stdout(&[
@@ -490,17 +467,36 @@ fn bifurcation_and_trace_commands_write_their_tables() {
         d,
     ]);
     assert!(text.contains("97 rows"), "{text}");
-    check_tables(&dir, &["trace", "strobe", "cases"]);
-    let q = format!(
-        "select count(*), min(period), max(period), count(distinct contact) from '{d}/trace/*.parquet'"
+    check_tables(&dir, &["trace", "strobe", "cases"], None);
+    // (rows, first and last period, contact states) of the trace.
+    let trace = read_table(&dir, "trace").unwrap();
+    let period = uints(&trace, "period");
+    let contacts: BTreeSet<&str> = strs(&trace, "contact").iter().map(|c| c.as_str()).collect();
+    assert_eq!(
+        (
+            period.len(),
+            period.iter().min().copied(),
+            period.iter().max().copied(),
+            contacts.len()
+        ),
+        (97, Some(2), Some(5), 3),
+        "{contacts:?}"
     );
-    assert_eq!(duckdb(&q), "[(97, 2, 5, 3)]");
-    // The Poincaré section of the trace is the strobe table.
-    let q = format!(
-        "select max(abs(t.x - s.x)) < 1e-6 from '{d}/trace/*.parquet' t join '{d}/strobe/*.parquet' s \
-         on t.period = s.k + 1 and t.phase = 0"
+    // The Poincaré section of the trace is the strobe table: each phase-0
+    // row of period p against the strobe sample k = p − 1.
+    let strobe = read_table(&dir, "strobe").unwrap();
+    let (k, sx) = (uints(&strobe, "k"), floats(&strobe, "x"));
+    let (phase, tx) = (floats(&trace, "phase"), floats(&trace, "x"));
+    let mut diffs = Vec::new();
+    for i in (0..period.len()).filter(|&i| phase[i] == 0.0) {
+        for j in (0..k.len()).filter(|&j| period[i] == k[j] + 1) {
+            diffs.push((tx[i] - sx[j]).abs());
+        }
+    }
+    assert!(
+        !diffs.is_empty() && diffs.iter().all(|&e| e < 1e-6),
+        "|trace x − strobe x|: {diffs:?}"
     );
-    assert_eq!(duckdb(&q), "[(True,)]");
     for bad in [["--periods", "5:2"], ["--per-period", "0"]] {
         let o = gearscan()
             .args(["trace", "--out", &format!("{d}-bad")])
@@ -542,6 +538,6 @@ fn diverging_starts_are_unsettled_and_nothing_aborts() {
         "{:?}",
         b.outcomes
     );
-    check_tables(&dir, &["basins", "attractors"]);
+    check_tables(&dir, &["basins", "attractors"], None);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,30 +1,8 @@
 //! The command line as a user runs it: outputs, tables, and bad input.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-use assert_cmd::cargo::cargo_bin_cmd;
-
-fn gearscan() -> assert_cmd::Command {
-    cargo_bin_cmd!("gearscan")
-}
-
-/// A fresh, not yet existing directory under the system temp dir.
-fn fresh(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gearscan-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-fn stdout(args: &[&str]) -> String {
-    let out = gearscan().args(args).output().expect("runs");
-    assert!(
-        out.status.success(),
-        "gearscan {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).expect("utf-8")
-}
+use crate::common::{check_tables, column, fresh, gearscan, stdout};
 
 #[test]
 fn point_json_has_the_documented_fields() {
@@ -113,28 +91,6 @@ fn point_summary_and_flags() {
     assert_eq!(
         (v["ste"].as_str(), v["form"].as_str()),
         (Some("parabolic"), Some("absolute"))
-    );
-}
-
-fn check_tables(dir: &Path, tables: &[&str], expect: Option<usize>) {
-    let mut cmd = Command::new("python3");
-    cmd.arg(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scripts/check_tables.py"
-    ))
-    .arg(dir);
-    cmd.arg("--tables").args(tables);
-    if let Some(n) = expect {
-        cmd.args(["--expect-cases", &n.to_string()]);
-    }
-    let out = cmd
-        .output()
-        .expect("python3 runs (see the README's set-up)");
-    assert!(
-        out.status.success(),
-        "check_tables.py failed (did the set-up install scripts/requirements.txt?):\n{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
     );
 }
 
@@ -262,13 +218,7 @@ fn starts_count_attractors_in_scans_and_grids() {
         Some(48),
     );
     let cases = gearscan::io::parquet::read_table(&dir, "cases").unwrap();
-    let col = |t: &[gearscan::io::table::Column], n: &str| {
-        t.iter()
-            .find(|c| c.name == n)
-            .unwrap_or_else(|| panic!("column {n}"))
-            .values
-            .clone()
-    };
+    let col = |t: &[gearscan::io::table::Column], n: &str| column(t, n).clone();
     let gearscan::io::table::Values::U32(attractors) = col(&cases, "attractors") else {
         panic!("attractors is u32")
     };
@@ -544,5 +494,29 @@ fn bad_input_is_refused_with_one_line() {
         "mine"
     );
     assert_eq!(std::fs::read_dir(&foreign).unwrap().count(), 1);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The Rust table check finds what it is there to find: a table folder
+/// missing, a file that is not Parquet, the wrong number of cases.
+#[test]
+fn check_tables_refuses_missing_and_broken_tables() {
+    let dir = fresh("check");
+    let d = dir.to_str().unwrap();
+    stdout(&["grid", "--omega", "0.5:0.6:2", "--record", "16", "--out", d]);
+    check_tables(&dir, &["cases", "strobe"], Some(2));
+    let fails = |tables: &[&str], expect: Option<usize>| {
+        let r = std::panic::catch_unwind(|| check_tables(&dir, tables, expect));
+        let e = r.expect_err("check_tables should fail");
+        e.downcast_ref::<String>().cloned().unwrap_or_default()
+    };
+    assert!(fails(&["cases"], Some(3)).contains("2 rows, expected 3"));
+    assert!(fails(&["cases", "jumps"], None).contains("jumps: no folder"));
+    std::fs::write(dir.join("strobe/part-99999.parquet"), "not parquet").unwrap();
+    let err = fails(&["cases", "strobe"], None);
+    assert!(
+        err.contains("strobe") && err.contains("part-99999"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

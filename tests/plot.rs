@@ -4,37 +4,13 @@
 
 use std::fs::File;
 use std::io::BufReader;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use assert_cmd::cargo::cargo_bin_cmd;
-
-/// A fresh, not yet existing directory under the system temp dir.
-fn fresh(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gearscan-plot-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-/// Run gearscan with `args`; panics with its stderr unless it succeeds.
-fn ok(args: &[&str]) -> String {
-    let out = cargo_bin_cmd!("gearscan")
-        .args(args)
-        .output()
-        .expect("runs");
-    assert!(
-        out.status.success(),
-        "gearscan {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).expect("utf-8")
-}
+use crate::common::{fresh, gearscan, stdout};
 
 /// Run gearscan with `args`, expecting exit code 2; returns stderr.
 fn fails(args: &[&str]) -> String {
-    let out = cargo_bin_cmd!("gearscan")
-        .args(args)
-        .output()
-        .expect("runs");
+    let out = gearscan().args(args).output().expect("runs");
     let err = String::from_utf8(out.stderr).expect("utf-8");
     assert_eq!(out.status.code(), Some(2), "gearscan {args:?}: {err}");
     assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
@@ -112,8 +88,8 @@ fn a_sweep_gives_its_response_curve_and_bifurcation_diagram() {
         d,
     ];
     args.extend(QUICK);
-    ok(&args);
-    let text = ok(&["plot", d, "--width", "640", "--height", "420"]);
+    stdout(&args);
+    let text = stdout(&["plot", d, "--width", "640", "--height", "420"]);
     assert!(
         text.contains("response.png") && text.contains("bifurcation.png"),
         "{text}"
@@ -139,7 +115,7 @@ fn a_sweep_gives_its_response_curve_and_bifurcation_diagram() {
 
     // --out elsewhere, default size.
     let elsewhere = fresh("sweep-figs");
-    ok(&["plot", d, "--out", elsewhere.to_str().unwrap()]);
+    stdout(&["plot", d, "--out", elsewhere.to_str().unwrap()]);
     check_figures(&elsewhere, &["response.png", "bifurcation.png"], (960, 640));
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&elsewhere);
@@ -166,8 +142,8 @@ fn a_scan_of_two_lines_gives_maps() {
         d,
     ];
     args.extend(QUICK);
-    ok(&args);
-    ok(&["plot", d, "--width", "500", "--height", "360"]);
+    stdout(&args);
+    stdout(&["plot", d, "--width", "500", "--height", "360"]);
     let files = [
         "response-line-00.png",
         "response-line-01.png",
@@ -198,8 +174,8 @@ fn a_trace_and_a_basin_give_their_figures() {
         d,
     ];
     args.extend(QUICK);
-    ok(&args);
-    ok(&["plot", d, "--width", "480", "--height", "360"]);
+    stdout(&args);
+    stdout(&["plot", d, "--width", "480", "--height", "360"]);
     check_figures(
         &dir.join("plots"),
         &["time-series.png", "phase-portrait.png", "poincare.png"],
@@ -208,7 +184,7 @@ fn a_trace_and_a_basin_give_their_figures() {
 
     let basin = fresh("basin");
     let b = basin.to_str().unwrap();
-    ok(&[
+    stdout(&[
         "basin",
         "--preset",
         "paper-light",
@@ -225,7 +201,7 @@ fn a_trace_and_a_basin_give_their_figures() {
         "--out",
         b,
     ]);
-    ok(&["plot", b, "--width", "480", "--height", "360"]);
+    stdout(&["plot", b, "--width", "480", "--height", "360"]);
     check_figures(&basin.join("plots"), &["basin.png"], (480, 360));
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&basin);

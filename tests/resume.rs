@@ -6,6 +6,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use crate::common::{assert_same_tables, check_tables, fresh, table_rows};
+
 const BIN: &str = env!("CARGO_BIN_EXE_gearscan");
 
 /// 24 lines of 5 ω, both directions: three waves of eight chunks on one thread.
@@ -22,9 +24,9 @@ transient = 60
 record = 64
 "#;
 
+/// A fresh directory holding `scan.toml`, the [`SCENARIO`].
 fn workdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gearscan-resume-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
+    let d = fresh(&format!("resume-{name}"));
     std::fs::create_dir_all(&d).unwrap();
     std::fs::write(d.join("scan.toml"), SCENARIO).unwrap();
     d
@@ -82,36 +84,18 @@ fn wait_for_chunks(child: &mut Child, out: &Path, k: usize) {
     }
 }
 
+/// The tables a scan writes.
+const TABLES: [&str; 4] = ["cases", "strobe", "jumps", "windows"];
+
+/// `a` and `b` hold the same rows in each of [`TABLES`].
 fn same_tables(a: &Path, b: &Path) {
-    let o = Command::new("python3")
-        .arg(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/scripts/compare_tables.py"
-        ))
-        .args([a, b])
-        .output()
-        .expect("python3 (see the README's set-up)");
-    assert!(
-        o.status.success(),
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert_same_tables(a, b, &TABLES);
 }
 
-/// Every chunk a manifest lists has all its files, and every Parquet file in
-/// a table folder is whole (readable).
+/// Every Parquet file in a table folder is whole (readable, with its
+/// columns and metadata).
 fn consistent(out: &Path) {
-    let o = Command::new("python3")
-        .arg(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/scripts/check_tables.py"
-        ))
-        .arg(out)
-        .args(["--tables", "cases", "strobe", "jumps", "windows"])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
+    check_tables(out, &TABLES, None);
 }
 
 #[test]
@@ -286,8 +270,7 @@ fn duffing_scans_chunk_shard_and_resume_from_a_file_and_from_flags() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("0 written now, 3 of 3 finished"), "{text}");
-    let tables = ["cases", "strobe", "jumps", "windows"];
-    crate::common::assert_same_tables(&whole, &sharded, &tables);
+    assert_same_tables(&whole, &sharded, &TABLES);
     let cases = gearscan::io::parquet::read_table(&whole, "cases").unwrap();
     let names: Vec<&str> = cases.iter().map(|c| c.name.as_str()).collect();
     assert_eq!(
@@ -320,6 +303,6 @@ fn duffing_scans_chunk_shard_and_resume_from_a_file_and_from_flags() {
         "{v}"
     );
     // The windows of the hysteresis: one per line at least for γ = 0.5.
-    let windows = crate::common::table_rows(&whole, "windows").unwrap().1;
+    let windows = table_rows(&whole, "windows").unwrap().1;
     assert!(!windows.is_empty());
 }

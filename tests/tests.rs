@@ -6,7 +6,7 @@
 mod basins;
 /// The command line as a user runs it, and the corpus of bad input.
 mod cli;
-/// Case builders, runners and the bitwise record comparison.
+/// Case builders, runners, the bitwise record comparison, the binary and table checks.
 mod common;
 /// Crossing-aware DP5 vs plain: agreement, invariants, evaluations, lanes.
 mod crossings;

@@ -9,9 +9,10 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use assert_cmd::cargo::cargo_bin_cmd;
 use gearscan::io::parquet::{read_metadata, read_table};
 use gearscan::io::table::{Column, Values};
+
+use crate::common::{fresh, gearscan};
 
 /// The committed reference directory `name`.
 fn reference(name: &str) -> PathBuf {
@@ -20,16 +21,9 @@ fn reference(name: &str) -> PathBuf {
         .join(name)
 }
 
-/// A fresh, not yet existing directory under the system temp dir.
-fn fresh(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gearscan-unchanged-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
 /// Run the current binary with `args` plus `--out out --quiet`.
 fn run(args: &[&str], out: &Path) -> String {
-    let o = cargo_bin_cmd!("gearscan")
+    let o = gearscan()
         .args(args)
         .arg("--out")
         .arg(out)
@@ -229,7 +223,7 @@ fn check(name: &str, args: &[&str], gear: bool) {
         // The older binary's directory resumes: nothing to redo, nothing changed.
         let copy = fresh(&format!("{name}-resume"));
         copy_dir(&want, &copy);
-        let o = cargo_bin_cmd!("gearscan")
+        let o = gearscan()
             .args(args)
             .arg("--out")
             .arg(&copy)

@@ -1,10 +1,17 @@
 //! Helpers shared by the integration tests: building cases and chains,
-//! running them on a chosen lane type, and comparing records bit for bit.
+//! running them on a chosen lane type, comparing records bit for bit,
+//! running the binary, and reading and checking its tables (Rust only).
 
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use assert_cmd::cargo::cargo_bin_cmd;
 use gearscan::engine::batch::{Chain, Method, Periods, Settings, collect};
 use gearscan::engine::record::CaseRecord;
+use gearscan::io::table::{Column, Values};
 use gearscan::lanes::Real;
 use gearscan::models::gear::{Form, Gear, Params, Ste};
+use gearscan::plan::scenario::Scenario;
 
 /// A record of the gear model.
 pub type Record = CaseRecord<Params>;
@@ -182,8 +189,7 @@ pub fn assert_close(a: &Record, b: &Record, x_tol: f64, lyap_tol: f64, what: &st
 /// bits, NaN equal to NaN), sorted: two runs agree when they wrote the same
 /// rows, whatever the chunking of the files. `None` if the table has no
 /// files.
-pub fn table_rows(dir: &std::path::Path, table: &str) -> Option<(Vec<String>, Vec<Vec<u64>>)> {
-    use gearscan::io::table::Values;
+pub fn table_rows(dir: &Path, table: &str) -> Option<(Vec<String>, Vec<Vec<u64>>)> {
     if gearscan::io::parquet::table_files(dir, table)
         .ok()?
         .is_empty()
@@ -218,7 +224,7 @@ pub fn table_rows(dir: &std::path::Path, table: &str) -> Option<(Vec<String>, Ve
 
 /// Assert that `a` and `b` hold the same rows in each of `tables` (see
 /// [`table_rows`]).
-pub fn assert_same_tables(a: &std::path::Path, b: &std::path::Path, tables: &[&str]) {
+pub fn assert_same_tables(a: &Path, b: &Path, tables: &[&str]) {
     for t in tables {
         let (ra, rb) = (table_rows(a, t), table_rows(b, t));
         assert_eq!(
@@ -234,4 +240,487 @@ pub fn assert_same_tables(a: &std::path::Path, b: &std::path::Path, tables: &[&s
             }
         }
     }
+}
+
+/// A built-in preset's scenario at one ω, without its sweep.
+pub fn scenario(preset: &str, omega: f64) -> Scenario {
+    let mut s = gearscan::io::scenario_file::preset(preset).expect("a built-in preset");
+    s.sweep = None;
+    s.params.omega = omega;
+    s
+}
+
+/// The gearscan binary of this build, to add arguments to.
+pub fn gearscan() -> assert_cmd::Command {
+    cargo_bin_cmd!("gearscan")
+}
+
+/// Run gearscan with `args`; panics with its stderr unless it succeeds;
+/// returns its stdout.
+pub fn stdout(args: &[&str]) -> String {
+    let out = gearscan().args(args).output().expect("runs");
+    assert!(
+        out.status.success(),
+        "gearscan {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("utf-8")
+}
+
+/// A fresh, not yet existing directory under the system temp dir, named
+/// after `name`, this process and a counter: no two calls of one test run
+/// get the same directory, whichever test file they are in.
+pub fn fresh(name: &str) -> PathBuf {
+    static CALLS: AtomicUsize = AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, Ordering::Relaxed);
+    let d = std::env::temp_dir().join(format!("gearscan-test-{}-{n}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// The values of column `name` of `table` (as [`read_table`] gives it).
+///
+/// [`read_table`]: gearscan::io::parquet::read_table
+pub fn column<'a>(table: &'a [Column], name: &str) -> &'a Values {
+    &table
+        .iter()
+        .find(|c| c.name == name)
+        .unwrap_or_else(|| panic!("no column `{name}`"))
+        .values
+}
+
+/// Column `name` of `table` as floats; panics unless it is `F64`.
+pub fn floats<'a>(table: &'a [Column], name: &str) -> &'a [f64] {
+    match column(table, name) {
+        Values::F64(v) => v,
+        other => panic!("`{name}` is not F64: {other:?}"),
+    }
+}
+
+/// Column `name` of `table` as unsigned integers (`U32` or `U64`).
+pub fn uints(table: &[Column], name: &str) -> Vec<u64> {
+    match column(table, name) {
+        Values::U32(v) => v.iter().map(|&x| u64::from(x)).collect(),
+        Values::U64(v) => v.clone(),
+        other => panic!("`{name}` is not unsigned: {other:?}"),
+    }
+}
+
+/// Column `name` of `table` as signed integers; panics unless it is `I64`.
+pub fn ints<'a>(table: &'a [Column], name: &str) -> &'a [i64] {
+    match column(table, name) {
+        Values::I64(v) => v,
+        other => panic!("`{name}` is not I64: {other:?}"),
+    }
+}
+
+/// Column `name` of `table` as text; panics unless it is `Str`.
+pub fn strs<'a>(table: &'a [Column], name: &str) -> &'a [String] {
+    match column(table, name) {
+        Values::Str(v) => v,
+        other => panic!("`{name}` is not Str: {other:?}"),
+    }
+}
+
+/// The kind of a column [`check_tables`] requires.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind {
+    /// `U32` or `U64` (any unsigned Parquet integer per file).
+    Uint,
+    /// `I64` (any signed Parquet integer per file).
+    Int,
+    /// `F64` (any Parquet float per file).
+    Float,
+    /// `Str` (UTF-8).
+    Str,
+}
+
+impl Kind {
+    fn fits(self, v: &Values) -> bool {
+        matches!(
+            (self, v),
+            (Kind::Uint, Values::U32(_) | Values::U64(_))
+                | (Kind::Int, Values::I64(_))
+                | (Kind::Float, Values::F64(_))
+                | (Kind::Str, Values::Str(_))
+        )
+    }
+
+    fn fits_arrow(self, t: &arrow_schema::DataType) -> bool {
+        use arrow_schema::DataType as D;
+        match self {
+            Kind::Uint => matches!(t, D::UInt8 | D::UInt16 | D::UInt32 | D::UInt64),
+            Kind::Int => matches!(t, D::Int8 | D::Int16 | D::Int32 | D::Int64),
+            Kind::Float => matches!(t, D::Float16 | D::Float32 | D::Float64),
+            Kind::Str => matches!(t, D::Utf8 | D::LargeUtf8),
+        }
+    }
+}
+
+/// The name of `v`'s variant.
+fn variant(v: &Values) -> &'static str {
+    match v {
+        Values::U32(_) => "U32",
+        Values::U64(_) => "U64",
+        Values::I64(_) => "I64",
+        Values::F64(_) => "F64",
+        Values::Str(_) => "Str",
+    }
+}
+
+/// The gear model's own columns, which a zoo model's tables (with a `model`
+/// column naming it) have instead of its parameters.
+const GEAR_ONLY: [&str; 16] = [
+    "form",
+    "ste",
+    "xi",
+    "eta",
+    "f_p",
+    "e_0",
+    "a",
+    "n_p",
+    "lambda_pa1",
+    "phi_p1",
+    "lambda_ga1",
+    "phi_g1",
+    "k_a1",
+    "phi_k1",
+    "e_r1",
+    "phi_r1",
+];
+
+/// The columns every file of `table` has, by kind (`scripts/check_tables.py`'s
+/// `REQUIRED`); empty for tables checked for readability and metadata only.
+fn required(table: &str) -> Vec<(&'static str, Kind)> {
+    use Kind::*;
+    let v: &[(&str, Kind)] = match table {
+        "cases" => &[
+            ("chain", Uint),
+            ("index", Uint),
+            ("form", Str),
+            ("ste", Str),
+            ("omega", Float),
+            ("xi", Float),
+            ("eta", Float),
+            ("f_p", Float),
+            ("e_0", Float),
+            ("a", Float),
+            ("n_p", Float),
+            ("lambda_pa1", Float),
+            ("phi_p1", Float),
+            ("lambda_ga1", Float),
+            ("phi_g1", Float),
+            ("k_a1", Float),
+            ("phi_k1", Float),
+            ("e_r1", Float),
+            ("phi_r1", Float),
+            ("x_mean", Float),
+            ("x_rms", Float),
+            ("x_std", Float),
+            ("x_min", Float),
+            ("x_max", Float),
+            ("regime", Str),
+            ("impacts_per_period", Float),
+            ("period", Uint),
+            ("lyap_1", Float),
+            ("lyap_2", Float),
+            ("lyap_sum_residual", Float),
+            ("class", Str),
+            ("status", Str),
+            ("transient", Uint),
+            ("record", Uint),
+            ("steps", Uint),
+            ("rejected", Uint),
+            ("x_end", Float),
+            ("v_end", Float),
+        ],
+        "strobe" => &[
+            ("chain", Uint),
+            ("index", Uint),
+            ("omega", Float),
+            ("k", Uint),
+            ("x", Float),
+            ("v", Float),
+        ],
+        "basins" => &[
+            ("omega", Float),
+            ("ix", Uint),
+            ("iv", Uint),
+            ("x0", Float),
+            ("v0", Float),
+            ("label", Int),
+            ("period", Uint),
+            ("class", Str),
+            ("x_rms", Float),
+            ("periods", Uint),
+            ("rounds", Uint),
+        ],
+        "attractors" => &[
+            ("omega", Float),
+            ("label", Int),
+            ("period", Uint),
+            ("regime", Str),
+            ("class", Str),
+            ("x_mean", Float),
+            ("x_rms", Float),
+            ("x_min", Float),
+            ("x_max", Float),
+            ("lyap_1", Float),
+            ("basin_fraction", Float),
+            ("count", Uint),
+            ("x0", Float),
+            ("v0", Float),
+            ("orbit_x", Str),
+            ("orbit_v", Str),
+        ],
+        "windows" => &[
+            ("line", Uint),
+            ("source", Str),
+            ("omega_lo", Float),
+            ("omega_hi", Float),
+            ("points", Uint),
+        ],
+        "starts" => &[
+            ("start", Uint),
+            ("x0", Float),
+            ("v0", Float),
+            ("label", Int),
+            ("omega", Float),
+            ("x_rms", Float),
+            ("period", Uint),
+            ("status", Str),
+        ],
+        "trace" => &[
+            ("t", Float),
+            ("period", Uint),
+            ("phase", Float),
+            ("x", Float),
+            ("xd", Float),
+            ("y", Float),
+            ("yd", Float),
+            ("e", Float),
+            ("contact", Str),
+        ],
+        _ => &[],
+    };
+    v.to_vec()
+}
+
+/// The names gearscan writes into its text columns.
+const KNOWN_VALUES: [(&str, &[&str]); 7] = [
+    ("form", &["relative", "absolute"]),
+    ("ste", &["sine", "parabolic"]),
+    (
+        "regime",
+        &["no_impact", "single_sided", "double_sided", "unbounded"],
+    ),
+    (
+        "class",
+        &[
+            "periodic",
+            "quasi_periodic",
+            "chaotic",
+            "unconverged",
+            "aperiodic",
+            "unbounded",
+        ],
+    ),
+    ("status", &["ok", "diverged", "stalled"]),
+    ("contact", &["back", "free", "drive"]),
+    ("source", &["sweeps", "starts"]),
+];
+
+/// The metadata keys every file carries.
+const META_KEYS: [&str; 4] = [
+    "gearscan.scenario",
+    "gearscan.version",
+    "gearscan.commit",
+    "gearscan.lane_width",
+];
+
+/// What `scripts/check_tables.py` checks with DuckDB and pandas, in Rust:
+/// each of `tables` in `dir` is a folder with at least one `*.parquet`
+/// file; the table reads whole with [`read_table`] and each file reads on
+/// its own (the parquet crate); the columns every such table has
+/// ([`required`]; a zoo model's tables, with a `model` column, without the
+/// gear model's own) are there with the right [`Values`] variant in the
+/// table and type in every file; the text columns hold known names; every
+/// file's metadata has the [`META_KEYS`], `gearscan.scenario` as JSON, the
+/// same scenario in every file of every table ([`read_metadata`] agreeing
+/// for the first file); and the `cases` table has `expect_cases` rows when
+/// given. Panics naming every problem found.
+///
+/// [`read_table`]: gearscan::io::parquet::read_table
+/// [`read_metadata`]: gearscan::io::parquet::read_metadata
+pub fn check_tables(dir: &Path, tables: &[&str], expect_cases: Option<usize>) {
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    let mut problems: Vec<String> = Vec::new();
+    let mut scenarios: Vec<String> = Vec::new();
+    if expect_cases.is_some() && !tables.contains(&"cases") {
+        problems.push("expect_cases needs the cases table".into());
+    }
+    for &table in tables {
+        let folder = dir.join(table);
+        if !folder.is_dir() {
+            problems.push(format!("{table}: no folder {}", folder.display()));
+            continue;
+        }
+        let files = match gearscan::io::parquet::table_files(dir, table) {
+            Ok(f) if f.is_empty() => {
+                problems.push(format!(
+                    "{table}: no *.parquet files in {}",
+                    folder.display()
+                ));
+                continue;
+            }
+            Ok(f) => f,
+            Err(e) => {
+                problems.push(format!("{table}: {e}"));
+                continue;
+            }
+        };
+        let cols = match gearscan::io::parquet::read_table(dir, table) {
+            Ok(c) => c,
+            Err(e) => {
+                problems.push(format!("{table}: does not read as a table: {e}"));
+                continue;
+            }
+        };
+        let rows = cols.first().map_or(0, |c| c.values.len());
+        if let Some(c) = cols.iter().find(|c| c.values.len() != rows) {
+            problems.push(format!(
+                "{table}: column `{}` has {} rows, not {rows}",
+                c.name,
+                c.values.len()
+            ));
+        }
+        match expect_cases {
+            Some(n) if table == "cases" && rows != n => {
+                problems.push(format!("cases: {rows} rows, expected {n}"));
+            }
+            _ => {}
+        }
+        let zoo = cols.iter().any(|c| c.name == "model");
+        let required: Vec<(&str, Kind)> = required(table)
+            .into_iter()
+            .filter(|(c, _)| !(zoo && GEAR_ONLY.contains(c)))
+            .collect();
+        for &(name, kind) in &required {
+            match cols.iter().find(|c| c.name == name) {
+                None => problems.push(format!("{table}: column `{name}` is missing")),
+                Some(c) if !kind.fits(&c.values) => problems.push(format!(
+                    "{table}: column `{name}` reads as {}, expected {kind:?}",
+                    variant(&c.values)
+                )),
+                Some(_) => {}
+            }
+        }
+        for (name, known) in KNOWN_VALUES {
+            if !required.iter().any(|&(c, _)| c == name) {
+                continue;
+            }
+            if let Some(Values::Str(v)) = cols.iter().find(|c| c.name == name).map(|c| &c.values) {
+                let mut unknown: Vec<&String> =
+                    v.iter().filter(|s| !known.contains(&s.as_str())).collect();
+                unknown.sort();
+                unknown.dedup();
+                if !unknown.is_empty() {
+                    problems.push(format!(
+                        "{table}: column `{name}` holds unknown values {unknown:?}"
+                    ));
+                }
+            }
+        }
+        // Every file on its own: its schema, its rows, its footer.
+        let mut file_rows = 0;
+        let mut first_kv: Option<Vec<(String, String)>> = None;
+        for f in &files {
+            let name = f.file_name().unwrap_or_default().to_string_lossy();
+            let builder = match std::fs::File::open(f)
+                .map_err(|e| e.to_string())
+                .and_then(|file| {
+                    ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| e.to_string())
+                }) {
+                Ok(b) => b,
+                Err(e) => {
+                    problems.push(format!("{table}: {name} does not read: {e}"));
+                    continue;
+                }
+            };
+            let schema = builder.schema().clone();
+            for &(column, kind) in &required {
+                match schema.field_with_name(column) {
+                    Err(_) => problems.push(format!("{table}: {name} lacks column `{column}`")),
+                    Ok(field) if !kind.fits_arrow(field.data_type()) => problems.push(format!(
+                        "{table}: {name}: column `{column}` is {}, expected {kind:?}",
+                        field.data_type()
+                    )),
+                    Ok(_) => {}
+                }
+            }
+            let kv: Vec<(String, String)> = builder
+                .metadata()
+                .file_metadata()
+                .key_value_metadata()
+                .cloned()
+                .unwrap_or_default()
+                .into_iter()
+                .map(|e| (e.key, e.value.unwrap_or_default()))
+                .collect();
+            let get = |k: &str| kv.iter().find(|(key, _)| key == k).map(|(_, v)| v.clone());
+            let missing: Vec<&str> = META_KEYS.into_iter().filter(|k| get(k).is_none()).collect();
+            if !missing.is_empty() {
+                problems.push(format!("{table}: {name} lacks metadata {missing:?}"));
+            } else {
+                let json = get("gearscan.scenario").unwrap_or_default();
+                match serde_json::from_str::<serde_json::Value>(&json) {
+                    Ok(_) => {
+                        if !scenarios.contains(&json) {
+                            scenarios.push(json);
+                        }
+                    }
+                    Err(e) => problems.push(format!(
+                        "{table}: {name}: gearscan.scenario is not JSON ({e})"
+                    )),
+                }
+            }
+            match builder.build() {
+                Ok(reader) => {
+                    for batch in reader {
+                        match batch {
+                            Ok(b) => file_rows += b.num_rows(),
+                            Err(e) => problems.push(format!("{table}: {name}: {e}")),
+                        }
+                    }
+                }
+                Err(e) => problems.push(format!("{table}: {name}: {e}")),
+            }
+            first_kv.get_or_insert(kv);
+        }
+        if file_rows != rows {
+            problems.push(format!(
+                "{table}: its files hold {file_rows} rows, the table {rows}"
+            ));
+        }
+        match gearscan::io::parquet::read_metadata(dir, table) {
+            Ok(kv) if Some(&kv) != first_kv.as_ref() => problems.push(format!(
+                "{table}: read_metadata differs from the first file's footer"
+            )),
+            Ok(_) => {}
+            Err(e) => problems.push(format!("{table}: read_metadata: {e}")),
+        }
+    }
+    if scenarios.len() > 1 {
+        problems.push(format!(
+            "the files carry {} different scenarios",
+            scenarios.len()
+        ));
+    }
+    assert!(
+        problems.is_empty(),
+        "check_tables({}, {tables:?}): {} problem(s):\n  - {}",
+        dir.display(),
+        problems.len(),
+        problems.join("\n  - ")
+    );
 }
