@@ -1,8 +1,7 @@
 //! gearscan's integration tests, one binary (`autotests = false`):
 //! one link step on two cores. Modules by theme:
 
-/// Basins of attraction, label continuation across ω, traces, and the
-/// `basin`, `bifurcation` and `trace` commands.
+/// Basins of attraction, label continuation across ω, the `basin` and `bifurcation` commands.
 mod basins;
 /// The command line as a user runs it, and the corpus of bad input.
 mod cli;
@@ -24,5 +23,7 @@ mod reference;
 mod resume;
 /// Sweeps: Duffing hysteresis vs harmonic balance, grid refinement, lanes, reference sweeps.
 mod sweeps;
+/// Traces against the strobe samples, their columns, and the `trace` command.
+mod traces;
 /// The tables of reference runs by the binary from before the restructuring, bit for bit.
 mod unchanged;
