@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The tests, as the README gives them: the set-up beyond Rust
 # (scripts/setup.sh), the Rust tests (`cargo test --release --locked`, with
-# any arguments of this script passed on), then the interop checks: a small
-# scan by the release binary, its tables read by DuckDB and pandas
-# (scripts/check_tables.py) and the example queries (scripts/queries.py).
+# any arguments of this script passed on; they need Rust only), then the
+# interop checks with the release binary: a small scan, a basin and a trace,
+# their tables read by DuckDB and pandas (scripts/check_tables.py), and the
+# example queries on the scan (scripts/queries.py). Honours CARGO_TARGET_DIR.
 # Stops at the first failure with a non-zero status.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,9 +25,10 @@ read -r rust_passed rust_ignored < <(awk '/^test result: /{
         }
     } END { print p + 0, g + 0 }' "$tmp/cargo-test.log")
 
-echo "== interop: a small scan with the release binary, read by DuckDB and pandas"
+echo "== interop: a small scan, a basin and a trace by the release binary, read by DuckDB and pandas"
 cargo build --release --locked --quiet --bin gearscan
-target/release/gearscan scan --preset default --omega 0.7:0.9:21 --values 0.161:0.181:3 \
+gearscan="${CARGO_TARGET_DIR:-target}/release/gearscan"
+"$gearscan" scan --preset default --omega 0.7:0.9:21 --values 0.161:0.181:3 \
     --line f_p --out "$tmp/scan" --quiet
 interop=0
 python3 scripts/check_tables.py "$tmp/scan" --tables cases strobe jumps windows
@@ -34,6 +36,12 @@ interop=$((interop + 1))
 python3 scripts/queries.py "$tmp/scan" >"$tmp/queries.txt"
 grep -q '^-- jumps:' "$tmp/queries.txt" && grep -q '^-- windows:' "$tmp/queries.txt"
 echo "queries.py: $(grep -c '^-- ' "$tmp/queries.txt") example queries ran"
+interop=$((interop + 1))
+"$gearscan" basin --preset paper-light --omega 0.78 --x0 -3:6:12 --v0 -3:3:12 --out "$tmp/basin"
+python3 scripts/check_tables.py "$tmp/basin" --tables basins attractors
+interop=$((interop + 1))
+"$gearscan" trace --preset paper-light --omega 0.8 --periods 0:3 --out "$tmp/trace"
+python3 scripts/check_tables.py "$tmp/trace" --tables trace strobe cases
 interop=$((interop + 1))
 
 echo "== summary: $rust_passed Rust tests and $interop interop checks passed"
