@@ -95,7 +95,7 @@ fn point_summary_and_flags() {
 }
 
 #[test]
-fn grid_writes_tables_that_duckdb_and_pandas_read() {
+fn grid_writes_whole_tables_and_refuses_a_used_directory() {
     let dir = fresh("grid");
     let d = dir.to_str().unwrap();
     let text = stdout(&[
@@ -322,7 +322,7 @@ fn zoo_models_run_through_point_grid_and_sweep() {
         "off",
     ]);
     assert!(text.contains("coexistence windows (1)"), "{text}");
-    // grid --model pendulum with --axis: tables DuckDB and pandas read.
+    // grid --model pendulum with --axis: whole tables with the model's columns.
     let dir = fresh("zoo-grid");
     let d = dir.to_str().unwrap();
     let text = stdout(&[
