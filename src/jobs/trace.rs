@@ -4,10 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use crate::engine::batch::{self, Chain, Periods, Settings};
-use crate::engine::oscillator::Oscillator;
-use crate::engine::record::{CaseRecord, Status};
-use crate::engine::trace::{Trace, trace};
+use crate::engine::record::CaseRecord;
+use crate::engine::trace::{Trace, trace_case};
 use crate::error::{Error, Result};
 use crate::io::{parquet, schema};
 use crate::jobs;
@@ -93,9 +91,9 @@ impl Window {
 /// What `gearscan trace` computed.
 #[derive(Clone, Debug)]
 pub struct TraceResult {
-    /// The case as the lane integrator ran it (transient, then at least
-    /// `window.end` recorded periods): its strobe samples `first..end` are
-    /// the `strobe` table.
+    /// The traced case's record (transient, then at least `window.end`
+    /// recorded periods): its strobe samples `first..end` are the `strobe`
+    /// table.
     pub case: CaseRecord<Params>,
     pub trace: Trace,
     pub window: Window,
@@ -106,15 +104,12 @@ pub struct TraceResult {
 /// Trace one case of a gear scenario over `window` and write the tables
 /// `trace`, `strobe` and `cases` into `out` (which must be new or empty).
 ///
-/// The case is first run by the lane integrator as every command runs it
-/// (the scenario's transient n_T, then max(n_S, `window.end`) recorded
-/// periods): that gives the `cases` row and the strobe samples. The trace
-/// then starts from the lane state at the start of period `window.first`
-/// (strobe sample `first − 1`, or for `first = 0` the end of the
-/// transient, from a second lane run n_T periods long), so the trace at
-/// each period end repeats the strobe sample there up to the integration
-/// error. If the lane case did not end `ok` the trace starts from the
-/// case's initial state and integrates through the transient itself.
+/// The case runs once, as every command runs it (the scenario's transient
+/// n_T, then max(n_S, `window.end`) recorded periods), and is sampled
+/// densely over the window as it runs ([`trace_case`]): that gives the
+/// `cases` row, the strobe samples and the trace, whose phase-0 rows are the
+/// strobe samples exactly. If the case does not end `ok` the trace holds the
+/// rows up to where it stopped.
 ///
 /// `trace` columns: `t` (time since the window's start), `period` (k,
 /// counted like the strobe samples from the end of the transient), `phase`
@@ -130,49 +125,12 @@ pub fn job(s: &Scenario, window: Window, out: &Path) -> Result<TraceResult> {
     let begin = Instant::now();
     let p = s.params.clone();
     let m = jobs::model(s);
-    let (n_t, n_s) = s.settings.periods(p.omega);
-    let lane_settings = Settings {
-        transient: Periods::Fixed(n_t),
-        record: Periods::Fixed(n_s.max(window.end)),
-        ..s.settings.clone()
-    };
-    let one = |settings: &Settings| {
-        let chains = [Chain {
-            id: 0,
-            points: vec![p.clone()],
-            start: s.start,
-        }];
-        batch::collect::<crate::lanes::Wide, _>(&m, settings, &chains, 1)
-            .pop()
-            .expect("one chain gives one record")
-    };
-    let case = one(&lane_settings);
-    let origin = s.start.unwrap_or_else(|| m.rest(&p));
-    let ok = case.status == Status::Ok;
-    let (start, skip) = match (ok, window.first, n_t) {
-        (true, a @ 1.., _) => (case.strobe[a as usize - 1], 0),
-        (_, 0, 0) => (origin, 0),
-        (true, 0, _) => {
-            let lead = one(&Settings {
-                transient: Periods::Fixed(n_t - 1),
-                record: Periods::Fixed(1),
-                ..s.settings.clone()
-            });
-            if lead.status == Status::Ok {
-                ((lead.x_end, lead.v_end), 0)
-            } else {
-                (origin, n_t)
-            }
-        }
-        (false, a, _) => (origin, n_t + a),
-    };
-    let trace = trace(
+    let (trace, case) = trace_case(
         &m,
         &p,
         &s.settings,
-        start,
-        skip,
-        window.periods(),
+        s.start,
+        (window.first, window.end),
         window.per_period,
     );
     let meta = jobs::metadata(s);

@@ -1,0 +1,101 @@
+//! What a run is asked to do: the stepping [`Method`], the transient and
+//! record [`Periods`], the judging thresholds ([`Settings`]) and the
+//! [`Chain`]s of cases the lane batches ([`crate::engine::batch`]) take.
+
+use std::f64::consts::PI;
+
+/// The stepping method of a run.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "integrator", rename_all = "lowercase")]
+pub enum Method {
+    /// Adaptive Dormand–Prince 5(4).
+    Dp54 { rtol: f64, atol: f64 },
+    /// Classic RK4 with a fixed number of (even) steps per forcing period.
+    Rk4 { steps_per_period: u32 },
+}
+
+/// A number of forcing periods, fixed or by MODEL.md's reference rule.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Periods {
+    /// Transient `clip(3000/T, 20, 300)`, record `clip(2000/T, 64, 100)`.
+    Auto,
+    /// Exactly this many.
+    #[serde(untagged)]
+    Fixed(u32),
+}
+
+/// How each case is integrated and judged.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Settings {
+    pub method: Method,
+    /// Transient periods n_T (discarded).
+    pub transient: Periods,
+    /// Record periods n_S.
+    pub record: Periods,
+    /// Integrate the variational equation for both Lyapunov exponents.
+    pub lyapunov: bool,
+    /// Relative tolerance of period detection.
+    pub period_rtol: f64,
+    /// Largest period looked for.
+    pub max_period: u32,
+    /// |λ₁| below this is "zero" (quasi-periodic).
+    pub lyap_tol: f64,
+    /// |y| or |y′| above this many times (1 + |x_rest| + |x_start|) is
+    /// divergence (x_rest: the model's rest state).
+    pub diverge_limit: f64,
+    /// Steps (accepted + rejected + retaken) after which a case is stalled.
+    pub max_steps: u64,
+    /// Crossing-aware DP5 for switching models ([`crate::engine::crossing`], the
+    /// default): steps on one smooth branch of the dead zone and lands on
+    /// each backlash-edge crossing. Off: plain DP5 across the kinks. RK4
+    /// ignores it.
+    #[serde(default)]
+    pub crossings: bool,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            method: Method::Dp54 {
+                rtol: 1e-8,
+                atol: 1e-8,
+            },
+            transient: Periods::Auto,
+            record: Periods::Auto,
+            lyapunov: true,
+            period_rtol: 1e-5,
+            max_period: 32,
+            lyap_tol: 2e-3,
+            diverge_limit: 1e3,
+            max_steps: 50_000_000,
+            crossings: true,
+        }
+    }
+}
+
+impl Settings {
+    /// (n_T, n_S) for a case of frequency ω.
+    pub fn periods(&self, omega: f64) -> (u32, u32) {
+        let t = 2.0 * PI / omega;
+        let auto = |c: f64, lo: f64, hi: f64| (c / t).round().clamp(lo, hi) as u32;
+        let pick = |p: Periods, c, lo, hi| match p {
+            Periods::Auto => auto(c, lo, hi),
+            Periods::Fixed(n) => n,
+        };
+        (
+            pick(self.transient, 3000.0, 20.0, 300.0),
+            pick(self.record, 2000.0, 64.0, 100.0),
+        )
+    }
+}
+
+/// An ordered list of cases, each started from the final state of the one
+/// before (the first from `start`, or the model's rest state).
+#[derive(Clone, Debug)]
+pub struct Chain<P> {
+    pub id: u64,
+    pub points: Vec<P>,
+    /// Initial (x, x′) of the first case.
+    pub start: Option<(f64, f64)>,
+}
