@@ -6,25 +6,24 @@
 //!
 //! 1. **FMA peak probe**: `K` independent `mul_add` chains per lane type, on
 //!    one thread and on all threads (FMA = 2 flops).
-//! 2. **Flop count** of one attempted DP5 step and of one right-hand-side
-//!    evaluation, counted by running the same generic code over [`Count`], a
-//!    [`Real`] that tallies every operation (see [`Count`] for what is counted
-//!    and how `sin_cos`, `ln`, `exp` are charged).
-//! 3. **Kernel throughput**: DP5 lane-steps/s and chained RHS evaluations/s
-//!    of [`Sim`] (a replica of `run.rs`'s `Batch::step` for the 8-component
-//!    Lyapunov state) for `f64`, `f64x4`, `f64x8` and interleaved variants:
-//!    [`Group`] (`G` vectors advanced in lockstep, op by op, as one wider
-//!    lane type) and [`Alt`] (`G` independent batches stepped one after the
-//!    other in the same loop), on 1 and 2 threads, with GFLOP/s and % of the
-//!    measured peak.
-//! 4. **Engine**: lane-steps/s of the real `run::collect` on a small grid, to
-//!    check that the replica is representative.
+//! 2. **Flop count** of one attempted step of the engine's own lane batch
+//!    and of one right-hand-side evaluation, counted by running the batch
+//!    over [`Count`], a [`Real`] that tallies every operation (see [`Count`]
+//!    for what is counted and how `sin_cos`, `ln`, `exp` are charged).
+//! 3. **Kernel throughput**: lane-steps/s of the engine's batch
+//!    (`batch::bench_steps`: the `Batch` a run builds, its plain DP5 and its
+//!    crossing-aware DP5 stepper, the 8-component Lyapunov state, lanes that
+//!    never change case) and chained RHS evaluations/s (`state::rhs`) for
+//!    `f64`, `f64x4`, `f64x8`, and two batches stepped alternately in one
+//!    loop ("x2 alternate", what a run's worker does), on 1 and 2 threads,
+//!    with GFLOP/s and % of the measured peak.
+//! 4. **Whole runs**: lane-steps/s of `batch::collect` on a small grid
+//!    (landings, records and case changes included).
 //!
-//! `cargo bench --bench kernel` (about a minute), `cargo bench --bench kernel
-//! -- --quick` (a few seconds, for CI smoke), `cargo bench --bench kernel --
-//! --profile f64x8 10` (only that kernel for 10 s on one thread, for
-//! `perf record -e cpu-clock`; names as in the table, e.g.
-//! `"f64x8 x2 alternate"`).
+//! `cargo bench --bench kernel` (a few minutes), `cargo bench --bench kernel
+//! -- --quick` (seconds, for CI smoke), `cargo bench --bench kernel --
+//! --profile "f64x8 x2 alternate cross" 10` (only that kernel for 10 s on
+//! one thread, for `perf record -e cpu-clock`; names as in the table).
 //!
 //! Times are per-thread CPU time (`CLOCK_THREAD_CPUTIME_ID`), so other
 //! processes on a shared machine cost cache state but not time slices.
@@ -37,22 +36,22 @@
 //! (probably register pressure; not verified), `f64x4` is 0.72× and `f64`
 //! 0.15× of `f64x8`.
 
+use std::cell::Cell;
 use std::f64::consts::PI;
 use std::hint::black_box;
 use std::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Sub, SubAssign};
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 use std::time::Instant;
 
-use gearscan::engine::batch::{Chain, Periods, Settings, collect};
-use gearscan::engine::oscillator::{Eval, Oscillator};
-use gearscan::engine::recorder::{Jet, Recorder};
-use gearscan::engine::tableau::{dp5_step, error_norm, next_step};
+use gearscan::engine::batch::{Chain, Periods, Settings, bench_steps, collect};
+use gearscan::engine::oscillator::Oscillator;
+use gearscan::engine::state::{WITH_TANGENTS, rhs};
 use gearscan::lanes::{Mask, Real, Wide4, Wide8};
 use gearscan::models::gear::{Form, Gear, GearLanes, Params, Ste};
 
-/// The integrated state of `run.rs` with Lyapunov exponents on:
+/// The integrated state with Lyapunov exponents on (the default):
 /// `[y, y′, δy₁, δy₁′, δy₂, δy₂′, Q₁, Q₂]`.
-const N: usize = 8;
+const N: usize = WITH_TANGENTS;
 
 // ---------------------------------------------------------------------------
 // FMA peak probe
@@ -403,228 +402,8 @@ impl<R: Real> Real for Count<R> {
 }
 
 // ---------------------------------------------------------------------------
-// Interleaved lane type
+// The kernel: the engine's own lane batch
 // ---------------------------------------------------------------------------
-
-/// `G` independent lane vectors of `R` advanced in lockstep: every operation
-/// is issued on all `G` vectors back to back, so the `G` dependency chains
-/// interleave instruction by instruction (a software `f64x(8G)`).
-#[derive(Clone, Copy, Debug)]
-struct Group<R, const G: usize>([R; G]);
-
-/// Mask of [`Group`].
-#[derive(Clone, Copy, Debug)]
-struct GroupMask<M, const G: usize>([M; G]);
-
-impl<M: Mask, const G: usize> BitAnd for GroupMask<M, G> {
-    type Output = Self;
-    #[inline(always)]
-    fn bitand(self, o: Self) -> Self {
-        GroupMask(std::array::from_fn(|g| self.0[g] & o.0[g]))
-    }
-}
-impl<M: Mask, const G: usize> BitOr for GroupMask<M, G> {
-    type Output = Self;
-    #[inline(always)]
-    fn bitor(self, o: Self) -> Self {
-        GroupMask(std::array::from_fn(|g| self.0[g] | o.0[g]))
-    }
-}
-impl<M: Mask, const G: usize> Not for GroupMask<M, G> {
-    type Output = Self;
-    #[inline(always)]
-    fn not(self) -> Self {
-        GroupMask(self.0.map(|m| !m))
-    }
-}
-
-impl<M: Mask, const G: usize> Mask for GroupMask<M, G> {
-    #[inline(always)]
-    fn any(self) -> bool {
-        self.0.iter().fold(false, |a, m| a | m.any())
-    }
-    /// Vector `g`'s bits at `g·32/G` (a mask does not know its lane count, so
-    /// the packing is sparse; the bench tests lanes with [`lane_set`]).
-    fn bits(self) -> u32 {
-        let stride = 32 / G;
-        self.0
-            .iter()
-            .enumerate()
-            .fold(0, |b, (g, m)| b | m.bits() << (g * stride))
-    }
-}
-
-macro_rules! group_binop {
-    ($tr:ident, $f:ident, $atr:ident, $af:ident) => {
-        impl<R: Real, const G: usize> $tr for Group<R, G> {
-            type Output = Self;
-            #[inline(always)]
-            fn $f(self, o: Self) -> Self {
-                Group(std::array::from_fn(|g| self.0[g].$f(o.0[g])))
-            }
-        }
-        impl<R: Real, const G: usize> $atr for Group<R, G> {
-            #[inline(always)]
-            fn $af(&mut self, o: Self) {
-                for g in 0..G {
-                    self.0[g].$af(o.0[g]);
-                }
-            }
-        }
-    };
-}
-group_binop!(Add, add, AddAssign, add_assign);
-group_binop!(Sub, sub, SubAssign, sub_assign);
-group_binop!(Mul, mul, MulAssign, mul_assign);
-
-impl<R: Real, const G: usize> Div for Group<R, G> {
-    type Output = Self;
-    #[inline(always)]
-    fn div(self, o: Self) -> Self {
-        Group(std::array::from_fn(|g| self.0[g] / o.0[g]))
-    }
-}
-impl<R: Real, const G: usize> Neg for Group<R, G> {
-    type Output = Self;
-    #[inline(always)]
-    fn neg(self) -> Self {
-        self.map1(|x| -x)
-    }
-}
-
-impl<R: Real, const G: usize> Group<R, G> {
-    /// `f` on each vector. A plain loop: `array::map` with a large `f` (`ln`,
-    /// `exp`, `sin_cos`) is not inlined and would send every value through
-    /// memory and a call.
-    #[inline(always)]
-    fn map1(self, f: impl Fn(R) -> R) -> Self {
-        let mut r = self.0;
-        for x in r.iter_mut() {
-            *x = f(*x);
-        }
-        Group(r)
-    }
-    #[inline(always)]
-    fn cmp(self, o: Self, f: impl Fn(R, R) -> R::Mask) -> GroupMask<R::Mask, G> {
-        GroupMask(std::array::from_fn(|g| f(self.0[g], o.0[g])))
-    }
-}
-
-impl<R: Real, const G: usize> Real for Group<R, G> {
-    type Mask = GroupMask<R::Mask, G>;
-    const LANES: usize = G * R::LANES;
-    #[inline(always)]
-    fn splat(v: f64) -> Self {
-        Group([R::splat(v); G])
-    }
-    #[inline(always)]
-    fn lane(self, i: usize) -> f64 {
-        self.0[i / R::LANES].lane(i % R::LANES)
-    }
-    #[inline(always)]
-    fn with_lane(mut self, i: usize, v: f64) -> Self {
-        let g = i / R::LANES;
-        self.0[g] = self.0[g].with_lane(i % R::LANES, v);
-        self
-    }
-    #[inline(always)]
-    fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
-        Group(std::array::from_fn(|g| R::from_fn(|i| f(g * R::LANES + i))))
-    }
-    #[inline(always)]
-    fn mul_add(self, a: Self, b: Self) -> Self {
-        Group(std::array::from_fn(|g| self.0[g].mul_add(a.0[g], b.0[g])))
-    }
-    #[inline(always)]
-    fn abs(self) -> Self {
-        self.map1(R::abs)
-    }
-    #[inline(always)]
-    fn min(self, o: Self) -> Self {
-        Group(std::array::from_fn(|g| self.0[g].min(o.0[g])))
-    }
-    #[inline(always)]
-    fn max(self, o: Self) -> Self {
-        Group(std::array::from_fn(|g| self.0[g].max(o.0[g])))
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Self {
-        self.map1(R::sqrt)
-    }
-    #[inline(always)]
-    fn ln(self) -> Self {
-        self.map1(R::ln)
-    }
-    #[inline(always)]
-    fn exp(self) -> Self {
-        self.map1(R::exp)
-    }
-    #[inline(always)]
-    fn sin_cos(self) -> (Self, Self) {
-        let (mut s, mut c) = (self.0, self.0);
-        for g in 0..G {
-            (s[g], c[g]) = self.0[g].sin_cos();
-        }
-        (Group(s), Group(c))
-    }
-    #[inline(always)]
-    fn gt(self, o: Self) -> Self::Mask {
-        self.cmp(o, R::gt)
-    }
-    #[inline(always)]
-    fn ge(self, o: Self) -> Self::Mask {
-        self.cmp(o, R::ge)
-    }
-    #[inline(always)]
-    fn lt(self, o: Self) -> Self::Mask {
-        self.cmp(o, R::lt)
-    }
-    #[inline(always)]
-    fn le(self, o: Self) -> Self::Mask {
-        self.cmp(o, R::le)
-    }
-    #[inline(always)]
-    fn finite(self) -> Self::Mask {
-        GroupMask(std::array::from_fn(|g| self.0[g].finite()))
-    }
-    #[inline(always)]
-    fn select(m: Self::Mask, a: Self, b: Self) -> Self {
-        Group(std::array::from_fn(|g| R::select(m.0[g], a.0[g], b.0[g])))
-    }
-    fn mask_with(m: Self::Mask, i: usize, v: bool) -> Self::Mask {
-        let mut m = m;
-        let g = i / R::LANES;
-        m.0[g] = R::mask_with(m.0[g], i % R::LANES, v);
-        m
-    }
-}
-
-/// Whether lane `i` of mask `m` is set (any lane type; for rare events).
-fn lane_set<R: Real>(m: R::Mask, i: usize) -> bool {
-    R::select(m, R::splat(1.0), R::splat(0.0)).lane(i) > 0.5
-}
-
-// ---------------------------------------------------------------------------
-// The kernel: a replica of run.rs's Batch::step
-// ---------------------------------------------------------------------------
-
-/// The right-hand side of the 8-component state, as `run.rs` forms it.
-#[inline(always)]
-fn rhs<R: Real>(g: &Gear, l: &GearLanes<R>, shift: R, t: R, s: &[R; N]) -> ([R; N], Eval<R>) {
-    let e = g.eval(l, t, s[0], s[1]);
-    let dx = e.x - shift;
-    let d = [
-        s[1],
-        e.acc,
-        s[3],
-        e.dacc_dy.mul_add(s[2], e.dacc_dv * s[3]),
-        s[5],
-        e.dacc_dy.mul_add(s[4], e.dacc_dv * s[5]),
-        dx,
-        dx * dx,
-    ];
-    (d, e)
-}
 
 /// ω of lane `i`: a golden-ratio sequence over [0.6, 1] (the default scan's
 /// range), so every lane width samples the same spread of dynamics.
@@ -632,366 +411,144 @@ fn lane_omega(i: usize) -> f64 {
     0.6 + 0.4 * (0.5 + 0.618_033_988_749_895 * i as f64).fract()
 }
 
-/// One batch of `R::LANES` cases of the `paper-light` gear (relative form,
-/// sine STE, Lyapunov state, rtol = atol = 1e-8), always recording, stepped
-/// exactly like `run.rs`'s `Batch::step`; landings at τ = T/2 wrap to −T/2,
-/// landings at τ = 0 orthonormalise the tangents and re-evaluate the
-/// derivative (as `run.rs`), cases never end.
-struct Sim<R: Real> {
-    g: Gear,
-    l: GearLanes<R>,
-    y: [R; N],
-    k1: [R; N],
-    jet: Jet<R>,
-    tau: R,
-    tau_end: R,
-    h: R,
-    half_t: R,
-    h_max: R,
-    h_min: R,
-    limit: R,
-    shift: R,
-    active: R::Mask,
-    rec: R::Mask,
-    rejected: R::Mask,
-    recorder: Recorder<R>,
-    steps: R,
-    rejects: R,
+/// The gear of the kernel: `paper-light` (relative form, sine STE).
+fn gear() -> (Gear, Params) {
+    let base = Params::preset("paper-light").expect("a built-in preset");
+    (Gear::new(Form::Relative, Ste::Sine, [&base]), base)
 }
 
-const RTOL: f64 = 1e-8;
-const ATOL: f64 = 1e-8;
-
-impl<R: Real> Sim<R> {
-    fn new() -> Self {
-        let base = Params::preset("paper-light").expect("a built-in preset");
-        let g = Gear::new(Form::Relative, Ste::Sine, [&base]);
-        let mut l = g.new_lanes::<R>();
-        let ps: Vec<Params> = (0..R::LANES)
-            .map(|i| Params {
-                omega: lane_omega(i),
+/// `n` one-case chains of the kernel's gear (ω by [`lane_omega`]).
+fn lane_chains(n: usize) -> Vec<Chain<Params>> {
+    let (_, base) = gear();
+    (0..n)
+        .map(|k| Chain {
+            id: k as u64,
+            points: vec![Params {
+                omega: lane_omega(k),
                 ..base.clone()
-            })
-            .collect();
-        for (i, p) in ps.iter().enumerate() {
-            g.load(&mut l, i, p);
-        }
-        let lane = |f: &dyn Fn(&Params) -> f64| R::from_fn(|i| f(&ps[i]));
-        let (x0, v0) = g.rest(&base);
-        let half_t = lane(&|p| PI / p.omega);
-        let z = R::splat(0.0);
-        let y = [
-            R::splat(x0),
-            R::splat(v0),
-            R::splat(1.0),
-            z,
-            z,
-            R::splat(1.0),
-            z,
-            z,
-        ];
-        let shift = R::splat(x0);
-        let (k1, e) = rhs(&g, &l, shift, z, &y);
-        let all = z.lt(R::splat(1.0));
-        let mut recorder = Recorder::default();
-        for i in 0..R::LANES {
-            recorder.reset_lane(i, x0);
-        }
-        Sim {
-            g,
-            l,
-            y,
-            k1,
-            jet: Jet {
-                x: e.x,
-                v: e.xd,
-                a: e.xdd,
-            },
-            tau: z,
-            tau_end: half_t,
-            h: lane(&|p| (2.0 * PI / p.omega / 4.0).min(1.0).min(1e-3)),
-            half_t,
-            h_max: lane(&|p| (2.0 * PI / p.omega / 4.0).min(1.0)),
-            h_min: lane(&|p| 1e-12 * 2.0 * PI / p.omega),
-            limit: R::splat(1e3 * (1.0 + 2.0 * (x0.abs() + v0.abs()))),
-            shift,
-            active: all,
-            rec: all,
-            rejected: R::none(),
-            recorder,
-            steps: z,
-            rejects: z,
-        }
-    }
-
-    /// One attempted step in every lane: `run.rs`'s `Batch::step` for DP5.
-    #[inline(always)]
-    fn step(&mut self) {
-        let rem = self.tau_end - self.tau;
-        let h_try = self.h;
-        let land = (h_try * R::splat(1.01)).ge(rem);
-        let h = R::select(land, rem, h_try);
-        let t_end = R::select(land, self.tau_end, self.tau + h);
-        let (g, l, shift) = (&self.g, &self.l, self.shift);
-        let mut f = |t: R, s: &[R; N]| rhs(g, l, shift, t, s);
-        let end = dp5_step(&mut f, self.tau, h, t_end, &self.y, &self.k1);
-        let errn = error_norm(
-            &end.err,
-            &self.y,
-            &end.y,
-            N - 2,
-            R::splat(RTOL),
-            R::splat(ATOL),
-        );
-        let accept = errn.le(R::splat(1.0)) & self.active;
-        let jet = Jet {
-            x: end.aux.x,
-            v: end.aux.xd,
-            a: end.aux.xdd,
-        };
-        self.recorder.step(accept & self.rec, h, &self.jet, &jet);
-        for i in 0..N {
-            self.y[i] = R::select(accept, end.y[i], self.y[i]);
-            self.k1[i] = R::select(accept, end.k[i], self.k1[i]);
-        }
-        self.jet = Jet {
-            x: R::select(accept, jet.x, self.jet.x),
-            v: R::select(accept, jet.v, self.jet.v),
-            a: R::select(accept, jet.a, self.jet.a),
-        };
-        self.tau = R::select(accept, t_end, self.tau);
-        let one = R::splat(1.0);
-        let zero = R::splat(0.0);
-        let hn = next_step(h, errn, self.rejected);
-        let hn = R::select(accept & land, hn.max(h_try), hn).min(self.h_max);
-        self.h = R::select(self.active, hn, self.h);
-        self.rejected = self.active & !accept;
-        self.steps += R::select(accept, one, zero);
-        self.rejects += R::select(self.active & !accept, one, zero);
-        let lim = self.limit;
-        let bad = self.active
-            & (!errn.finite()
-                | !self.y[0].finite()
-                | !self.y[1].finite()
-                | self.y[0].abs().gt(lim)
-                | self.y[1].abs().gt(lim)
-                | self.h.lt(self.h_min)
-                | (self.steps + self.rejects).gt(R::splat(5e7)));
-        let landed = accept & land & !bad;
-        if (bad | landed).any() {
-            self.events(landed, bad);
-        }
-    }
-
-    /// Landings (as `run.rs`'s `landed` + `refresh`); bad lanes stop.
-    #[cold]
-    fn events(&mut self, landed: R::Mask, bad: R::Mask) {
-        let mut dirty = R::none();
-        for i in 0..R::LANES {
-            if lane_set::<R>(bad, i) {
-                self.active = R::mask_with(self.active, i, false);
-                self.rec = R::mask_with(self.rec, i, false);
-                self.h = self.h.with_lane(i, 0.0);
-            } else if lane_set::<R>(landed, i) {
-                let half = self.half_t.lane(i);
-                if self.tau_end.lane(i) > 0.0 {
-                    self.tau = self.tau.with_lane(i, -half);
-                    self.tau_end = self.tau_end.with_lane(i, 0.0);
-                } else {
-                    self.tau_end = self.tau_end.with_lane(i, half);
-                    self.orthonormalize(i);
-                    dirty = R::mask_with(dirty, i, true);
-                }
-            }
-        }
-        if dirty.any() {
-            let (d, e) = rhs(&self.g, &self.l, self.shift, self.tau, &self.y);
-            for (k1, d) in self.k1.iter_mut().zip(d) {
-                *k1 = R::select(dirty, d, *k1);
-            }
-            self.jet = Jet {
-                x: R::select(dirty, e.x, self.jet.x),
-                v: R::select(dirty, e.xd, self.jet.v),
-                a: R::select(dirty, e.xdd, self.jet.a),
-            };
-        }
-    }
-
-    /// Gram–Schmidt on lane `i`'s tangents (`run.rs`'s `orthonormalize`).
-    fn orthonormalize(&mut self, i: usize) {
-        let g = |k: usize| self.y[k].lane(i);
-        let (ax, av, bx, bv) = (g(2), g(3), g(4), g(5));
-        let r1 = ax.hypot(av);
-        let (qx, qv) = (ax / r1, av / r1);
-        let d = bx * qx + bv * qv;
-        let (cx, cv) = (bx - d * qx, bv - d * qv);
-        let r2 = cx.hypot(cv);
-        for (k, val) in [(2, qx), (3, qv), (4, cx / r2), (5, cv / r2)] {
-            self.y[k] = self.y[k].with_lane(i, val);
-        }
-    }
-
-    /// Lanes still active (not diverged or stalled).
-    fn active_lanes(&self) -> u32 {
-        (0..R::LANES)
-            .filter(|&i| lane_set::<R>(self.active, i))
-            .count() as u32
-    }
-
-    /// Rejected fraction of the attempted steps so far.
-    fn reject_share(&self) -> f64 {
-        let s: f64 = (0..R::LANES).map(|i| self.steps.lane(i)).sum();
-        let r: f64 = (0..R::LANES).map(|i| self.rejects.lane(i)).sum();
-        r / (s + r).max(1.0)
-    }
+            }],
+            start: None,
+        })
+        .collect()
 }
 
-/// Something that advances some lanes by one attempted DP5 step.
-trait Stepper {
-    /// Lanes advanced per [`Stepper::step`].
-    const LANES: usize;
-    /// Lanes of one value of the lane type (what one counted op covers).
-    const VEC_LANES: usize;
-    fn new() -> Self;
-    fn step(&mut self);
-    /// Chained RHS evaluations `y ← y + 10⁻³·f(τ, y)`, each depending on the
-    /// last (the shape of the DP5 stage chain), `n` per batch.
-    fn rhs_chain(&mut self, n: u64);
-    fn active_lanes(&self) -> u32;
-    fn reject_share(&self) -> f64;
-    fn consume(&self);
-}
-
-impl<R: Real> Stepper for Sim<R> {
-    const LANES: usize = R::LANES;
-    const VEC_LANES: usize = R::LANES;
-    fn new() -> Self {
-        Sim::new()
-    }
-    #[inline(always)]
-    fn step(&mut self) {
-        Sim::step(self)
-    }
-    fn rhs_chain(&mut self, n: u64) {
-        let h = R::splat(1e-3);
-        let mut y = self.y;
-        let mut t = self.tau;
-        for _ in 0..n {
-            let (d, _) = rhs(&self.g, &self.l, self.shift, t, &y);
-            for i in 0..N {
-                y[i] = d[i].mul_add(h, y[i]);
-            }
-            t += h;
-            t = R::select(t.gt(self.half_t), t - self.half_t - self.half_t, t);
-        }
-        self.y = y;
-        self.tau = t;
-    }
-    fn active_lanes(&self) -> u32 {
-        Sim::active_lanes(self)
-    }
-    fn reject_share(&self) -> f64 {
-        Sim::reject_share(self)
-    }
-    fn consume(&self) {
-        black_box(&self.y);
-    }
-}
-
-/// `G` independent batches of `R`, stepped one after the other in one loop
-/// (interleaving left to the out-of-order core).
-struct Alt<R: Real, const G: usize>([Sim<R>; G]);
-
-impl<R: Real, const G: usize> Stepper for Alt<R, G> {
-    const LANES: usize = G * R::LANES;
-    const VEC_LANES: usize = R::LANES;
-    fn new() -> Self {
-        Alt(std::array::from_fn(|_| Sim::new()))
-    }
-    #[inline(always)]
-    fn step(&mut self) {
-        for s in self.0.iter_mut() {
-            s.step();
-        }
-    }
-    fn rhs_chain(&mut self, n: u64) {
-        // Interleave at the evaluation level: one evaluation of each batch
-        // per round.
-        for _ in 0..n {
-            for s in self.0.iter_mut() {
-                s.rhs_chain(1);
-            }
-        }
-    }
-    fn active_lanes(&self) -> u32 {
-        self.0.iter().map(|s| s.active_lanes()).sum()
-    }
-    fn reject_share(&self) -> f64 {
-        self.0.iter().map(|s| s.reject_share()).sum::<f64>() / G as f64
-    }
-    fn consume(&self) {
-        for s in &self.0 {
-            s.consume();
-        }
+/// The default settings (DP5, rtol = atol = 1e-8, Lyapunov on) with a
+/// transient no kernel run reaches, so lanes never change case; `cross`:
+/// crossing-aware stepping (the default) or plain DP5.
+fn kernel_settings(cross: bool) -> Settings {
+    Settings {
+        transient: Periods::Fixed(1_000_000),
+        record: Periods::Fixed(1),
+        crossings: cross,
+        ..Settings::default()
     }
 }
 
 /// Steps before any measurement: past the start-up with tiny steps.
 const WARM: u64 = 300;
 
-/// `steps` attempted steps of `S` on each of `threads` threads after warm-up;
-/// returns the slowest thread's seconds.
+/// Seconds per attempted lane-step of one batch of `R` (`pair`: two batches
+/// stepped alternately, as a run's worker does) on each of `threads`
+/// threads, `steps` steps after warm-up; the slowest thread's figure.
 #[inline(never)]
-fn time_steps<S: Stepper>(steps: u64, threads: usize) -> f64 {
+fn time_steps<R: Real>(steps: u64, threads: usize, cross: bool, pair: bool) -> f64 {
+    let (g, _) = gear();
+    let s = kernel_settings(cross);
+    let batches = if pair { 2 } else { 1 };
+    let chains = lane_chains(batches * R::LANES);
     on_threads(threads, || {
-        let mut s = S::new();
-        for _ in 0..WARM {
-            s.step();
-        }
-        let t = Clock::start();
-        for _ in 0..steps {
-            s.step();
-        }
-        let secs = t.secs();
-        s.consume();
-        assert_eq!(s.active_lanes() as usize, S::LANES, "a lane diverged");
-        secs
+        let c = Clock::start();
+        let clock = || c.secs();
+        let (secs, lane_steps) =
+            bench_steps::<R, Gear>(&g, &s, black_box(&chains), (WARM, steps), pair, &clock);
+        assert_eq!(
+            lane_steps,
+            steps * (batches * R::LANES) as u64,
+            "a lane ended"
+        );
+        secs / lane_steps as f64
     })
 }
 
-/// `n` chained RHS evaluations of `S` per thread; the slowest thread's seconds.
+/// Seconds per chained right-hand-side evaluation (the engine's
+/// [`rhs`] of the Lyapunov state) of one vector of `R` on each of
+/// `threads` threads; the slowest thread's figure per lane.
 #[inline(never)]
-fn time_rhs<S: Stepper>(n: u64, threads: usize) -> f64 {
+fn time_rhs<R: Real>(n: u64, threads: usize) -> f64 {
     on_threads(threads, || {
-        let mut s = S::new();
-        s.rhs_chain(n / 10);
+        let mut y = rhs_start::<R>();
+        let (g, l) = rhs_lanes::<R>();
+        rhs_chain(&g, &l, &mut y, n / 10);
         let t = Clock::start();
-        s.rhs_chain(n);
+        rhs_chain(&g, &l, &mut y, n);
         let secs = t.secs();
-        s.consume();
-        secs
+        black_box(&y);
+        secs / (n * R::LANES as u64) as f64
     })
 }
 
-/// Per-lane operation counts of one attempted step and of one chained RHS
-/// evaluation of `S` (whose lane type must be a [`Count`]), averaged over
-/// `steps` steps after warm-up; also the rejected share.
-fn count<S: Stepper>(steps: u64) -> (Counts, Counts, f64) {
-    let mut s = S::new();
-    for _ in 0..WARM {
-        s.step();
+/// The state the RHS chain starts from: near rest, unit tangents.
+fn rhs_start<R: Real>() -> [R; N] {
+    let mut y = [R::splat(0.0); N];
+    y[0] = R::splat(0.1);
+    y[2] = R::splat(1.0);
+    y[5] = R::splat(1.0);
+    y
+}
+
+fn rhs_lanes<R: Real>() -> (Gear, GearLanes<R>) {
+    let (g, _) = gear();
+    let mut l = g.new_lanes::<R>();
+    for (i, c) in lane_chains(R::LANES).iter().enumerate() {
+        g.load(&mut l, i, &c.points[0]);
     }
+    (g, l)
+}
+
+/// `n` evaluations, each feeding the next (an Euler step of 1e-3, τ kept
+/// within the period).
+#[inline(never)]
+fn rhs_chain<R: Real>(g: &Gear, l: &GearLanes<R>, y: &mut [R; N], n: u64) {
+    let h = R::splat(1e-3);
+    let (zero, half) = (R::splat(0.0), R::splat(PI / 0.8));
+    let mut t = zero;
+    for _ in 0..n {
+        let (d, _) = rhs::<R, Gear, N, false>(g, l, zero, zero, t, y);
+        for i in 0..N {
+            y[i] = d[i].mul_add(h, y[i]);
+        }
+        t += h;
+        t = R::select(t.gt(half), t - half - half, t);
+    }
+}
+
+/// Per-lane operation counts of one attempted step (of the real batch, lane
+/// type `C`, a [`Count`]) over `steps` steps after warm-up, and of one
+/// chained RHS evaluation.
+fn count<C: Real>(steps: u64, cross: bool, pair: bool) -> (Counts, Counts) {
+    let (g, _) = gear();
+    let s = kernel_settings(cross);
+    let chains = lane_chains(if pair { 2 } else { 1 } * C::LANES);
+    // The first clock call starts the tally after warm-up, the second takes it.
+    let calls = Cell::new(0);
+    let got = Cell::new(Counts::default());
+    let clock = || {
+        let c = Counts::take();
+        if calls.get() == 1 {
+            got.set(c);
+        }
+        calls.set(calls.get() + 1);
+        0.0
+    };
+    let (_, lane_steps) = bench_steps::<C, Gear>(&g, &s, &chains, (WARM, steps), pair, &clock);
+    // One counted op covers C::LANES lanes.
+    let per_step = got.get().scale(C::LANES as f64 / lane_steps as f64);
+    let mut y = rhs_start::<C>();
+    let (g, l) = rhs_lanes::<C>();
     Counts::take();
-    for _ in 0..steps {
-        s.step();
-    }
-    // One counted op covers VEC_LANES lanes; S advances S::LANES lanes.
-    let per_lane = |n: u64| S::VEC_LANES as f64 / (S::LANES as f64 * n as f64);
-    let per_step = Counts::take().scale(per_lane(steps));
-    let rej = s.reject_share();
-    s.rhs_chain(steps);
-    let per_rhs = Counts::take().scale(per_lane(steps));
-    (per_step, per_rhs, rej)
+    rhs_chain(&g, &l, &mut y, steps);
+    let per_rhs = Counts::take().scale(1.0 / steps as f64);
+    (per_step, per_rhs)
 }
 
 // ---------------------------------------------------------------------------
@@ -1001,90 +558,57 @@ fn count<S: Stepper>(steps: u64) -> (Counts, Counts, f64) {
 /// One measured kernel variant.
 struct Kernel {
     name: &'static str,
+    /// Lanes stepped per loop round (both batches of a pair).
     lanes: usize,
-    steps: fn(u64, usize) -> f64,
+    /// Crossing-aware stepping (else plain DP5).
+    cross: bool,
+    pair: bool,
+    steps: fn(u64, usize, bool, bool) -> f64,
     rhs: fn(u64, usize) -> f64,
-    count: fn(u64) -> (Counts, Counts, f64),
+    count: fn(u64, bool, bool) -> (Counts, Counts),
 }
 
 macro_rules! kernel {
-    ($name:expr, $s:ty, $c:ty) => {
+    ($name:expr, $r:ty, $c:ty, $cross:expr, $pair:expr) => {
         Kernel {
             name: $name,
-            lanes: <$s as Stepper>::LANES,
-            steps: time_steps::<$s>,
-            rhs: time_rhs::<$s>,
+            lanes: <$r as Real>::LANES * if $pair { 2 } else { 1 },
+            cross: $cross,
+            pair: $pair,
+            steps: time_steps::<$r>,
+            rhs: time_rhs::<$r>,
             count: count::<$c>,
         }
     };
 }
 
 fn kernels() -> Vec<Kernel> {
-    type G<R, const K: usize> = Group<R, K>;
-    vec![
-        kernel!("f64", Sim<f64>, Sim<Count<f64>>),
-        kernel!("f64x4", Sim<Wide4>, Sim<Count<Wide4>>),
-        kernel!("f64x8", Sim<Wide8>, Sim<Count<Wide8>>),
-        kernel!(
-            "f64x4 x2 lockstep",
-            Sim<G<Wide4, 2>>,
-            Sim<Count<G<Wide4, 2>>>
-        ),
-        kernel!(
-            "f64x4 x4 lockstep",
-            Sim<G<Wide4, 4>>,
-            Sim<Count<G<Wide4, 4>>>
-        ),
-        kernel!(
-            "f64x8 x2 lockstep",
-            Sim<G<Wide8, 2>>,
-            Sim<Count<G<Wide8, 2>>>
-        ),
-        kernel!(
-            "f64x8 x4 lockstep",
-            Sim<G<Wide8, 4>>,
-            Sim<Count<G<Wide8, 4>>>
-        ),
-        kernel!(
-            "f64x4 x2 alternate",
-            Alt<Wide4, 2>,
-            Alt<Count<Wide4>, 2>
-        ),
-        kernel!(
-            "f64x8 x2 alternate",
-            Alt<Wide8, 2>,
-            Alt<Count<Wide8>, 2>
-        ),
-        kernel!(
-            "f64x8 x3 alternate",
-            Alt<Wide8, 3>,
-            Alt<Count<Wide8>, 3>
-        ),
-        kernel!(
-            "f64x8 x4 alternate",
-            Alt<Wide8, 4>,
-            Alt<Count<Wide8>, 4>
-        ),
-    ]
+    let mut v = Vec::new();
+    for cross in [true, false] {
+        v.extend([
+            kernel!("f64", f64, Count<f64>, cross, false),
+            kernel!("f64x4", Wide4, Count<Wide4>, cross, false),
+            kernel!("f64x8", Wide8, Count<Wide8>, cross, false),
+            kernel!("f64x4 x2 alternate", Wide4, Count<Wide4>, cross, true),
+            kernel!("f64x8 x2 alternate", Wide8, Count<Wide8>, cross, true),
+        ]);
+    }
+    v
 }
 
-/// Lane-steps per CPU second of the real engine (`run::collect`) on `n` cases of
+/// A kernel's name with its stepper.
+fn label(k: &Kernel) -> String {
+    format!("{} {}", k.name, if k.cross { "cross" } else { "plain" })
+}
+
+/// Lane-steps per CPU second of whole runs (`batch::collect`: landings,
+/// records and case changes included) on `n` cases of
 /// the `paper-light` gear, ω over [0.6, 1], Lyapunov on, 20 + 20 periods
 /// (per process CPU second: the same figure on 1 and 2 threads is perfect
 /// scaling; idle rayon workers' spinning counts against it).
 fn engine<R: Real>(n: usize, threads: usize) -> (f64, f64) {
-    let base = Params::preset("paper-light").expect("a built-in preset");
-    let chains: Vec<Chain<Params>> = (0..n)
-        .map(|k| Chain {
-            id: k as u64,
-            points: vec![Params {
-                omega: lane_omega(k),
-                ..base.clone()
-            }],
-            start: None,
-        })
-        .collect();
-    let g = Gear::new(Form::Relative, Ste::Sine, [&base]);
+    let (g, _) = gear();
+    let chains = lane_chains(n);
     let s = Settings {
         transient: Periods::Fixed(20),
         record: Periods::Fixed(20),
@@ -1111,17 +635,14 @@ fn main() {
         let secs: f64 = args.get(p + 2).and_then(|s| s.parse().ok()).unwrap_or(10.0);
         let k = ks
             .iter()
-            .find(|k| k.name == name)
+            .find(|k| label(k) == name || k.name == name)
             .unwrap_or_else(|| panic!("no kernel {name}"));
         let probe = 2000;
-        let dt = (k.steps)(probe, 1);
-        let n = (secs / dt * probe as f64) as u64;
-        println!("profiling {name}: {n} steps on one thread");
-        let dt = (k.steps)(n, 1);
-        println!(
-            "{:.3e} lane-steps/s",
-            n as f64 * k.lanes as f64 / dt.max(1e-9)
-        );
+        let dt = (k.steps)(probe, 1, k.cross, k.pair) * k.lanes as f64;
+        let n = (secs / dt) as u64;
+        println!("profiling {}: {n} steps on one thread", label(k));
+        let dt = (k.steps)(n, 1, k.cross, k.pair);
+        println!("{:.3e} lane-steps/s", 1.0 / dt.max(1e-18));
         return;
     }
 
@@ -1186,9 +707,9 @@ fn main() {
 
     // 2. Counts.
     let cs = if quick { 500 } else { 4000 };
-    let counts: Vec<(Counts, Counts, f64)> = ks.iter().map(|k| (k.count)(cs)).collect();
+    let counts: Vec<(Counts, Counts)> = ks.iter().map(|k| (k.count)(cs, k.cross, k.pair)).collect();
     println!(
-        "\n2. Operations per lane, counted by the Count<R> lane type over {cs} steps (after {WARM}):"
+        "\n2. Operations per lane, counted by the Count<R> lane type over {cs} steps of the engine's batch (after {WARM}):"
     );
     println!("   flops: add/sub, mul, div, sqrt = 1, FMA = 2; other = non-flop vector ops");
     println!(
@@ -1196,14 +717,20 @@ fn main() {
          ln = 6+4+12 FMA+1 div, exp = 4+6+14 FMA (wide's polynomials, see the source)"
     );
     println!(
-        "   {:<22} {:>6} {:>6} {:>6} {:>5} {:>5} {:>6} {:>7} {:>7} {:>5} {:>6}",
-        "kernel", "add", "mul", "fma", "div", "sqrt", "other", "flops", "vec ops", "s/c", "rej %"
+        "   {:<30} {:>6} {:>6} {:>6} {:>5} {:>5} {:>6} {:>7} {:>7} {:>5}",
+        "kernel", "add", "mul", "fma", "div", "sqrt", "other", "flops", "vec ops", "s/c"
     );
-    for (k, (st, rh, rej)) in ks.iter().zip(&counts) {
-        for (what, c) in [("step", st), ("rhs", rh)] {
+    for (k, (st, rh)) in ks.iter().zip(&counts) {
+        // The RHS is the same for every stepper and pairing: shown once.
+        let rows: &[(&str, &Counts)] = if k.cross && !k.pair {
+            &[("step", st), ("rhs", rh)]
+        } else {
+            &[("step", st)]
+        };
+        for (what, c) in rows {
             println!(
-                "   {:<22} {:>6.1} {:>6.1} {:>6.1} {:>5.2} {:>5.2} {:>6.1} {:>7.1} {:>7.1} {:>5.2} {:>6}",
-                format!("{} {what}", k.name),
+                "   {:<30} {:>6.1} {:>6.1} {:>6.1} {:>5.2} {:>5.2} {:>6.1} {:>7.1} {:>7.1} {:>5.2}",
+                format!("{} {what}", label(k)),
                 c.n[0],
                 c.n[1],
                 c.n[2],
@@ -1213,11 +740,6 @@ fn main() {
                 c.flops(),
                 c.vector_ops(),
                 c.n[6],
-                if what == "step" {
-                    format!("{:.1}", 100.0 * rej)
-                } else {
-                    String::new()
-                }
             );
         }
     }
@@ -1240,17 +762,13 @@ fn main() {
     for _ in 0..rounds {
         for (j, &th) in thr.iter().enumerate() {
             for (b, (k, &(ns, nr))) in best.iter_mut().zip(ks.iter().zip(&sizes)) {
-                let ts = (k.steps)(ns, th) / ns as f64;
-                let tr = (k.rhs)(nr, th) / nr as f64;
+                let ts = (k.steps)(ns, th, k.cross, k.pair);
+                let tr = (k.rhs)(nr, th);
                 b[j][0] = b[j][0].min(ts);
                 b[j][1] = b[j][1].min(tr);
             }
         }
     }
-    let fx8 = ks
-        .iter()
-        .position(|k| k.name == "f64x8")
-        .expect("f64x8 kernel");
     for (j, &th) in thr.iter().enumerate() {
         let pk = if j == 0 { p1 } else { pn };
         println!(
@@ -1258,7 +776,7 @@ fn main() {
             j + 1
         );
         println!(
-            "   {:<20} {:>5} {:>11} {:>8} {:>7} {:>8} {:>11} {:>8} {:>7} {:>8}",
+            "   {:<30} {:>5} {:>11} {:>8} {:>7} {:>8} {:>11} {:>8} {:>7} {:>8}",
             "kernel",
             "lanes",
             "steps/s",
@@ -1270,16 +788,21 @@ fn main() {
             "% peak",
             "vs f64x8"
         );
-        for (k, (b, (st, rh, _))) in ks.iter().zip(best.iter().zip(&counts)) {
-            let sps = th as f64 * k.lanes as f64 / b[j][0];
-            let rps = th as f64 * k.lanes as f64 / b[j][1];
-            let base_s = th as f64 * 8.0 / best[fx8][j][0];
-            let base_r = th as f64 * 8.0 / best[fx8][j][1];
+        for (k, (b, (st, rh))) in ks.iter().zip(best.iter().zip(&counts)) {
+            // Against one f64x8 batch with the same stepper.
+            let base = ks
+                .iter()
+                .position(|o| o.name == "f64x8" && o.cross == k.cross)
+                .expect("an f64x8 kernel per stepper");
+            let sps = th as f64 / b[j][0];
+            let rps = th as f64 / b[j][1];
+            let base_s = th as f64 / best[base][j][0];
+            let base_r = th as f64 / best[base][j][1];
             let gs = sps * st.flops() / 1e9;
             let gr = rps * rh.flops() / 1e9;
             println!(
-                "   {:<20} {:>5} {:>11.3e} {:>8.1} {:>7.1} {:>8.2} {:>11.3e} {:>8.1} {:>7.1} {:>8.2}",
-                k.name,
+                "   {:<30} {:>5} {:>11.3e} {:>8.1} {:>7.1} {:>8.2} {:>11.3e} {:>8.1} {:>7.1} {:>8.2}",
+                label(k),
                 k.lanes,
                 sps,
                 gs,
@@ -1296,7 +819,7 @@ fn main() {
     // 4. Engine.
     let n = if quick { 32 } else { 128 };
     println!(
-        "\n4. Engine check: run::collect, {n} paper-light cases, 20+20 periods, lane-steps (accepted + rejected) per process CPU second"
+        "\n4. Whole runs: batch::collect, {n} paper-light cases, 20+20 periods, lane-steps (accepted + rejected) per process CPU second"
     );
     println!(
         "   {:<10} {:>12} {:>12}",

@@ -513,6 +513,27 @@ fn bifurcation_and_trace_commands_write_their_tables() {
 }
 
 #[test]
+fn trace_and_grid_agree_at_the_strobe_times() {
+    // The same case (preset, ω, default settings: crossings on) traced and
+    // run as a one-point grid: the trace's phase-0 rows are the grid case's
+    // strobe samples (k = first + period − 1).
+    let (tdir, gdir) = (fresh("agree-trace"), fresh("agree-grid"));
+    let (t, g) = (tdir.to_str().unwrap(), gdir.to_str().unwrap());
+    let common = ["--preset", "paper-light", "--omega", "0.78"];
+    let trace = [&common[..], &["--periods", "2:9", "--per-period", "20"]].concat();
+    stdout(&[&["trace"], &trace[..], &["--out", t]].concat());
+    stdout(&[&["grid"], &common[..], &["--quiet", "--out", g]].concat());
+    let q = format!(
+        "select count(*), max(greatest(abs(t.x - s.x), abs(t.xd - s.v))) < 1e-9 \
+         from '{t}/trace/*.parquet' t join '{g}/strobe/*.parquet' s \
+         on t.period + 1 = s.k and t.phase = 0"
+    );
+    assert_eq!(duckdb(&q), "[(8, True)]");
+    std::fs::remove_dir_all(&tdir).unwrap();
+    std::fs::remove_dir_all(&gdir).unwrap();
+}
+
+#[test]
 fn diverging_starts_are_unsettled_and_nothing_aborts() {
     // ω = 2 lies in the parametric instability of the paper preset: every
     // start grows without bound, including the one that sizes the grid.

@@ -19,7 +19,8 @@
 //! * [`Method::Dp54`]: adaptive Dormand–Prince 5(4) with per-lane step size,
 //!   accept/reject and clock; a lane that reaches the end time is written out
 //!   and refilled with the next case of the queue at once, so lanes stay busy
-//!   although cases take different numbers of steps.
+//!   although cases take different numbers of steps. The step control is
+//!   the lane batch's ([`crate::engine::control`]).
 //!
 //! In the lane loop everything is masks and selects: no branch depends on a
 //! lane's value except the rare "did any lane finish?" test, and the only
@@ -28,15 +29,16 @@
 //! in a batch or the number of threads: results are bitwise reproducible for
 //! a given lane type. With `f64` as the lane type the same code is the scalar
 //! oracle; the vector types agree with it bitwise for fixed steps (Lorenz;
-//! the pendulum's [`sin_any`] is the same arithmetic in every lane type too)
+//! the pendulum's [`sin_any`](crate::lanes::sin_any) is the same arithmetic in every lane type too)
 //! and to rounding for adaptive steps, whose controller calls `ln`/`exp`
 //! (`std`'s for `f64`, `wide`'s polynomials for vectors).
 
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use crate::engine::control::{accepted, next_size, trial};
 use crate::engine::record::Status;
-use crate::engine::tableau::{dp5_step, error_norm, next_step};
+use crate::engine::tableau::{dp5_step, error_norm};
 use crate::lanes::{Mask, Real};
 
 /// A first-order system of `N` equations with per-lane parameters.
@@ -399,24 +401,21 @@ impl<'a, R: Real, F: Flow<N>, const N: usize> Adaptive<'a, R, F, N> {
         if !self.active.any() {
             return false;
         }
-        let rem = self.t_end - self.t;
-        // Stretch a step that would leave a sliver before the end time.
-        let land = (self.h * R::splat(1.01)).ge(rem);
-        let h = R::select(land, rem, self.h);
-        let t_end = R::select(land, self.t_end, self.t + h);
+        let tr = trial(self.t, self.t_end, self.h, !R::none());
+        let (h, t_end, land) = (tr.h, tr.t_end, tr.land);
         let (flow, lanes) = (self.flow, &self.lanes);
         let mut f = |t: R, y: &[R; N]| (flow.rhs(lanes, t, y), ());
         let end = dp5_step(&mut f, self.t, h, t_end, &self.y, &self.k1);
         let errn = error_norm(&end.err, &self.y, &end.y, N, self.rtol, self.atol);
-        let accept = errn.le(R::splat(1.0)) & self.active;
+        let accept = accepted(errn, self.active);
         for k in 0..N {
             self.y[k] = R::select(accept, end.y[k], self.y[k]);
             self.k1[k] = R::select(accept, end.k[k], self.k1[k]);
         }
         self.t = R::select(accept, t_end, self.t);
-        let hn = next_step(h, errn, self.rejected);
-        // A step shortened to land says nothing against the step before it.
-        let hn = R::select(accept & land, hn.max(self.h), hn);
+        // No largest step: the span bounds it.
+        let inf = R::splat(f64::INFINITY);
+        let (hn, _) = next_size(&tr, self.h, errn, self.rejected, accept & land, inf);
         self.h = R::select(self.active, hn, self.h);
         self.rejected = self.active & !accept;
         let (one, zero) = (R::splat(1.0), R::splat(0.0));

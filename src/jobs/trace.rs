@@ -114,7 +114,7 @@ pub struct TraceResult {
 /// `trace` columns: `t` (time since the window's start), `period` (k,
 /// counted like the strobe samples from the end of the transient), `phase`
 /// ∈ [0, 1), `x`, `xd` (x′), `y`, `yd` (y = x + e, the absolute
-/// displacement, and y′), `e` (the STE), `contact` ([`contact`]). Rows
+/// displacement, and y′), `e` (the STE), `contact` ([`schema::trace::contact`]). Rows
 /// `per_period` per period plus the window's end point (period `end`,
 /// phase 0); the strobe sample `k` is the row with period `k + 1` and phase
 /// 0. `strobe` columns as everywhere (`chain, index, omega, k, x, v`) for
