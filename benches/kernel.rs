@@ -28,13 +28,17 @@
 //! Times are per-thread CPU time (`CLOCK_THREAD_CPUTIME_ID`), so other
 //! processes on a shared machine cost cache state but not time slices.
 //!
-//! Measured 2026-12-13 on the 2-core AVX-512 VM (Xeon, 3.3 GHz under load):
-//! FMA peak 106 GFLOP/s per core (210 on two); one attempted DP5 step is
-//! ≈ 1130 flops per lane (≈ 1150 vector ops); `f64x8` runs at 27.5 % of the
-//! FMA peak, two `f64x8` batches stepped alternately at 33 % (1.2×; three
-//! or four batches: no further gain), lockstep groups gain nothing
-//! (probably register pressure; not verified), `f64x4` is 0.72× and `f64`
-//! 0.15× of `f64x8`.
+//! Measured 2026-12-16 on the 2-core AVX-512 VM (Xeon, 3.25 GHz; load
+//! average ≈ 2.9 from other builds, so the 2-thread column shares its
+//! cores): FMA peak 104 GFLOP/s per core (208 on two); one attempted step
+//! of the batch is ≈ 1110 flops per lane plain, ≈ 1260 crossing-aware
+//! (f64x8: the crossing search and its retakes). One `f64x8` batch runs at
+//! 28 % of the FMA peak plain and 25 % crossing-aware; two batches stepped
+//! alternately are 0.98–1.04× of one (the replica this bench used to time
+//! measured 1.2× on 2026-12-13: the real step, with its events and
+//! crossing search, does not gain from it); `f64x4` is 0.7–0.8× and `f64`
+//! 0.12–0.17× of `f64x8`. Whole runs: 1.6e7 lane-steps per CPU second in
+//! `f64x8`.
 
 use std::cell::Cell;
 use std::f64::consts::PI;

@@ -200,9 +200,10 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
     }
 
     /// Step two batches alternately in one loop until both have run out of
-    /// chains: two independent dependency chains in flight per thread hide
-    /// the latency of one step's chain of operations (measured 1.2× in
-    /// `benches/kernel.rs`, "f64x8 x2 alternate").
+    /// chains: two independent dependency chains in flight per thread, to
+    /// hide the latency of one step's chain of operations (1.2× on the
+    /// kernel replica of 2026-12-13; the real batch in `benches/kernel.rs`,
+    /// "f64x8 x2 alternate", measures 0.98–1.04× of one batch).
     pub(crate) fn run_pair(mut a: Self, mut b: Self, fill: (usize, usize), stop: &AtomicBool) {
         a.start(fill.0);
         b.start(fill.1);
