@@ -161,3 +161,34 @@ fn trace_command_writes_its_tables() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn trace_and_grid_agree_at_the_strobe_times() {
+    // The same case (preset, ω, default settings: crossings on) traced and
+    // run as a one-point grid: the trace's phase-0 rows are the grid case's
+    // strobe samples (k = first + period − 1).
+    let (tdir, gdir) = (fresh("agree-trace"), fresh("agree-grid"));
+    let (t, g) = (tdir.to_str().unwrap(), gdir.to_str().unwrap());
+    let common = ["--preset", "paper-light", "--omega", "0.78"];
+    let trace = [&common[..], &["--periods", "2:9", "--per-period", "20"]].concat();
+    stdout(&[&["trace"], &trace[..], &["--out", t]].concat());
+    stdout(&[&["grid"], &common[..], &["--quiet", "--out", g]].concat());
+    let (tr, st) = (
+        read_table(&tdir, "trace").unwrap(),
+        read_table(&gdir, "strobe").unwrap(),
+    );
+    let (period, phase) = (uints(&tr, "period"), floats(&tr, "phase"));
+    let (tx, txd) = (floats(&tr, "x"), floats(&tr, "xd"));
+    let (k, sx, sv) = (uints(&st, "k"), floats(&st, "x"), floats(&st, "v"));
+    let mut worst = Vec::new();
+    for i in (0..period.len()).filter(|&i| phase[i] == 0.0) {
+        for j in (0..k.len()).filter(|&j| period[i] == k[j] + 1) {
+            worst.push((tx[i] - sx[j]).abs().max((txd[i] - sv[j]).abs()));
+        }
+    }
+    assert_eq!(worst.len(), 8);
+    let max = worst.iter().copied().fold(0.0, f64::max);
+    assert!(max < 1e-9, "trace vs grid at the strobe times: {max:e}");
+    std::fs::remove_dir_all(&tdir).unwrap();
+    std::fs::remove_dir_all(&gdir).unwrap();
+}
