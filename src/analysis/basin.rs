@@ -282,11 +282,7 @@ fn block<M: Oscillator>(
         let final_round = round + 1 == rounds;
         let chains: Vec<Chain<M::Params>> = pending
             .iter()
-            .map(|&g| Chain {
-                id: g as u64,
-                points: vec![points[g / n].clone()],
-                start: Some(from[g]),
-            })
+            .map(|&g| Chain::single(g as u64, points[g / n].clone(), Some(from[g])))
             .collect();
         let mut next = Vec::new();
         for r in collect::<Wide, M>(model, &opts.settings, &chains, threads) {
@@ -465,11 +461,7 @@ fn observe<M: Oscillator>(
         .enumerate()
         .map(|(id, &(k, i))| {
             let r = &records[k * n + i];
-            Chain {
-                id: id as u64,
-                points: vec![points[k].clone()],
-                start: Some((r.x_end, r.v_end)),
-            }
+            Chain::single(id as u64, points[k].clone(), Some((r.x_end, r.v_end)))
         })
         .collect();
     collect::<Wide, M>(model, &settings, &chains, threads)
@@ -502,11 +494,7 @@ pub fn response_grid<M: Oscillator>(
     };
     let chains: Vec<Chain<M::Params>> = (0u64..)
         .zip(points)
-        .map(|(id, p)| Chain {
-            id,
-            points: vec![p.clone()],
-            start,
-        })
+        .map(|(id, p)| Chain::single(id, p.clone(), start))
         .collect();
     let mut bx = [
         f64::INFINITY,

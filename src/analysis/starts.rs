@@ -134,10 +134,8 @@ pub fn run<M: Oscillator>(
         .zip(&ics)
         .enumerate()
         .flat_map(|(i, (p, ic))| {
-            ic.iter().enumerate().map(move |(j, &st)| Chain {
-                id: (i * n as usize + j) as u64,
-                points: vec![p.params.clone()],
-                start: Some(st),
+            ic.iter().enumerate().map(move |(j, &st)| {
+                Chain::single((i * n as usize + j) as u64, p.params.clone(), Some(st))
             })
         })
         .collect();

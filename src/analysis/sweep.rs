@@ -420,11 +420,11 @@ fn bisect<M: Oscillator>(
             .map(|&k| {
                 let (a, hi, _) = &state[k];
                 let mid = 0.5 * (omega(&a.params) + hi);
-                Chain {
-                    id: k as u64,
-                    points: vec![model.with_omega(&a.params, mid)],
-                    start: Some((a.x_end, a.v_end)),
-                }
+                Chain::single(
+                    k as u64,
+                    model.with_omega(&a.params, mid),
+                    Some((a.x_end, a.v_end)),
+                )
             })
             .collect();
         let done = Mutex::new(Vec::new());

@@ -99,3 +99,14 @@ pub struct Chain<P> {
     /// Initial (x, x′) of the first case.
     pub start: Option<(f64, f64)>,
 }
+
+impl<P> Chain<P> {
+    /// A chain of one case: a grid case, a start, a refinement probe.
+    pub fn single(id: u64, p: P, start: Option<(f64, f64)>) -> Self {
+        Chain {
+            id,
+            points: vec![p],
+            start,
+        }
+    }
+}

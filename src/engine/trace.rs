@@ -77,11 +77,7 @@ pub fn trace_case<M: Oscillator>(
         record: Periods::Fixed(n_s.max(window.1)),
         ..settings.clone()
     };
-    let chains = [Chain {
-        id: 0,
-        points: vec![p.clone()],
-        start,
-    }];
+    let chains = [Chain::single(0, p.clone(), start)];
     let from_to = (n_t + window.0, n_t + window.1);
     if s.lyapunov {
         traced::<Wide, M, WITH_TANGENTS>(model, &s, &chains, from_to, per_period)

@@ -29,11 +29,7 @@ pub fn model<M: Model>(s: &Scenario<M>) -> M {
 
 /// One case: the scenario's parameters from its initial state.
 pub fn point<M: Model>(s: &Scenario<M>) -> CaseRecord<M::Params> {
-    let chains = [Chain {
-        id: 0,
-        points: vec![s.params.clone()],
-        start: s.start,
-    }];
+    let chains = [Chain::single(0, s.params.clone(), s.start)];
     batch::collect::<crate::lanes::Wide, _>(&model(s), &s.settings, &chains, 1)
         .pop()
         .expect("one chain gives one record")
@@ -255,11 +251,7 @@ pub fn calibrate<M: Model>(s: &Scenario<M>, threads: usize) -> (usize, f64) {
             } else {
                 plan::grid_case(s, i)
             };
-            Chain {
-                id: k as u64,
-                points: vec![p],
-                start: s.start,
-            }
+            Chain::single(k as u64, p, s.start)
         })
         .collect();
     let t = Instant::now();

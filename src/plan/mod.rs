@@ -37,11 +37,7 @@ pub fn grid_chunk_chains<M: Model>(
     range: std::ops::Range<usize>,
 ) -> Vec<Chain<M::Params>> {
     range
-        .map(|i| Chain {
-            id: i as u64,
-            points: vec![grid_case(s, i)],
-            start: s.start,
-        })
+        .map(|i| Chain::single(i as u64, grid_case(s, i), s.start))
         .collect()
 }
 
