@@ -1,6 +1,5 @@
-//! The `gearscan` command: parse the flags, run the command (scenario →
-//! job → report, [`cli::commands`]), exit with a code that says what went
-//! wrong.
+//! The `gearscan` command: parse, run (scenario → job → report,
+//! [`cli::commands`]), exit with a code that says what went wrong.
 
 mod cli;
 

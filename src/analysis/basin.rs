@@ -9,7 +9,7 @@
 //! cases are then labelled by matching their strobe orbits ([`label`]), each
 //! attractor's first initial condition is run once more to observe it
 //! ([`Attractor::record`]), and over a range of ω the labels are carried
-//! from one value to the next ([`continue_labels`](crate::analysis::continuation::continue_labels)).
+//! from one value to the next ([`continue_labels`]).
 //!
 //! [`basin`] works for any [`Oscillator`] (the tests use the Duffing
 //! oscillator of [`crate::models::duffing`]); `gearscan basin` (`jobs::basin`) runs a
@@ -17,6 +17,7 @@
 
 use serde::Serialize;
 
+use crate::analysis::attractors::centroid_distance;
 use crate::analysis::labels::{TOL, UNSETTLED, attractor_orbit, label, period_of, same, settled};
 use crate::engine::batch::{Chain, Periods, Settings, collect};
 use crate::engine::oscillator::Oscillator;
@@ -37,7 +38,7 @@ pub const ROUNDS: u32 = 4;
 /// sample's.
 pub const OBSERVE_RECORD: u32 = 400;
 /// Largest relative centroid distance at which an attractor at one ω
-/// continues one at the previous ω ([`continue_labels`](crate::analysis::continuation::continue_labels)): the values of a
+/// continues one at the previous ω ([`continue_labels`]): the values of a
 /// range should be close enough that an attractor moves by less than this
 /// fraction of its size from one to the next.
 pub const MATCH_TOL: f64 = 0.3;
@@ -94,7 +95,7 @@ pub struct BasinOptions {
     pub rounds: u32,
     /// Tolerance of attractor matching ([`same_attractor`](crate::analysis::attractors::same_attractor)).
     pub tol: f64,
-    /// Continuation threshold ([`continue_labels`](crate::analysis::continuation::continue_labels)).
+    /// Continuation threshold ([`continue_labels`]).
     pub match_tol: f64,
     /// Periods recorded when a representative is observed.
     pub observe_record: u32,
@@ -235,7 +236,7 @@ pub fn basin<M: Oscillator>(
 
 /// The basins of one grid of starts at each parameter point of `points` (in
 /// order, e.g. ascending ω), each as [`basin`] computes it, with labels
-/// continued from each point to the next by [`continue_labels`](crate::analysis::continuation::continue_labels).
+/// continued from each point to the next by [`continue_labels`].
 ///
 /// The points are run in blocks of about [`BLOCK_STARTS`] starts, all of a
 /// block's rounds (and observations) together in lanes, which keeps the
@@ -252,7 +253,7 @@ pub fn basins<M: Oscillator>(
         .chunks(per)
         .flat_map(|ps| block(model, opts, ps, starts, threads))
         .collect();
-    crate::analysis::continuation::continue_labels(&mut out, opts.match_tol);
+    continue_labels(&mut out, opts.match_tol);
     out
 }
 
@@ -467,74 +468,87 @@ fn observe<M: Oscillator>(
     collect::<Wide, M>(model, &settings, &chains, threads)
 }
 
-/// The grid sized to the response of the cases `points` from `start`
-/// (`None`: each case's rest state), `counts` points per axis.
+/// The matching distance of [`continue_labels`]: the relative
+/// [`centroid_distance`] of the two orbits, in tier 0 when both are
+/// periodic with one period (the preferred continuation), else in tier 1.
+pub fn continuation_distance<P>(a: &Attractor<P>, b: &Attractor<P>) -> (u8, f64) {
+    let tier = u8::from(!(a.period > 0 && a.period == b.period));
+    (tier, centroid_distance(&a.orbit, &b.orbit))
+}
+
+/// Make labels consistent along a sequence of basins (neighbouring
+/// parameter values): an attractor keeps the label of the attractor it
+/// continues at the previous value; attractors that continue none get new
+/// labels, never used before. The first basin keeps its labels.
 ///
 /// # Method
-/// Each case runs once from `start` with the reference periods
-/// ([`Periods::Auto`]) and is traced densely (64 samples per period over
-/// its period, or 8 periods when not periodic) from its final state, which
-/// gives the extremes of x and x′ over its steady state; over all cases
-/// `[x_lo, x_hi] × [v_lo, v_hi]`. The grid is that box widened by half its
-/// size on every side, `x0 ∈ [x_lo − s_x/2, x_hi + s_x/2]` with
-/// `s_x = max(x_hi − x_lo, 1)`, and x0′ alike. When no case ends `ok` it is
-/// `[x_r − 4, x_r + 4] × [−4, 4]` around the first case's rest x_r.
-pub fn response_grid<M: Oscillator>(
-    model: &M,
-    settings: &Settings,
-    points: &[M::Params],
-    start: Option<(f64, f64)>,
-    counts: (usize, usize),
-    threads: usize,
-) -> IcGrid {
-    let s = Settings {
-        transient: Periods::Auto,
-        record: Periods::Auto,
-        ..settings.clone()
+/// The matching step of Attractors.jl's global continuation
+/// (`MatchBySSSetDistance` with the `Centroid` distance and a threshold),
+/// on basins computed afresh at every value: between values k and
+/// k + 1, every pair (attractor at k + 1, attractor at k) whose strobe
+/// orbits have a relative centroid distance ([`centroid_distance`]) of at
+/// most `match_tol` is a candidate. Candidates are taken greedily, pairs of
+/// periodic orbits of one period first, then any other (which follows a
+/// branch through a period doubling or into chaos), the nearest first
+/// within each tier ([`continuation_distance`]), each attractor used at
+/// most once on either side (ties broken by label order). Unmatched
+/// attractors at k + 1 get fresh labels in their label order. Outcomes are
+/// relabelled to match and the attractors sorted by label.
+///
+/// # References
+/// G. Datseris, K. L. Rossi, A. Wagemakers, *Framework for global stability
+/// analysis of dynamical systems*, Chaos 33 (2023) 073151.
+pub fn continue_labels<P>(basins: &mut [Basin<P>], match_tol: f64) {
+    let Some(first) = basins.first() else {
+        return;
     };
-    let chains: Vec<Chain<M::Params>> = (0u64..)
-        .zip(points)
-        .map(|(id, p)| Chain::single(id, p.clone(), start))
-        .collect();
-    let mut bx = [
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    ];
-    for r in collect::<Wide, M>(model, &s, &chains, threads) {
-        if r.status != Status::Ok {
-            continue;
+    let mut next = first.attractors.iter().map(|a| a.label).max().unwrap_or(0) + 1;
+    for k in 1..basins.len() {
+        let (done, rest) = basins.split_at_mut(k);
+        let prev = &done[k - 1];
+        let cur = &mut rest[0];
+        let mut pairs = Vec::new();
+        for (j, a) in cur.attractors.iter().enumerate() {
+            for (i, b) in prev.attractors.iter().enumerate() {
+                let (tier, d) = continuation_distance(a, b);
+                if d <= match_tol {
+                    pairs.push((tier, d, j, i));
+                }
+            }
         }
-        let n = if r.period > 0 { r.period } else { 8 };
-        let tr = crate::engine::trace::trace(model, &r.params, &s, (r.x_end, r.v_end), 0, n, 64);
-        bx[0] = bx[0].min(r.x_min);
-        bx[1] = bx[1].max(r.x_max);
-        for q in &tr.points {
-            bx[2] = bx[2].min(q.xd);
-            bx[3] = bx[3].max(q.xd);
+        pairs.sort_by(|x, y| {
+            (x.0.cmp(&y.0))
+                .then(x.1.total_cmp(&y.1))
+                .then((x.2, x.3).cmp(&(y.2, y.3)))
+        });
+        let mut new: Vec<Option<i64>> = vec![None; cur.attractors.len()];
+        let mut used = vec![false; prev.attractors.len()];
+        for (_, _, j, i) in pairs {
+            if new[j].is_none() && !used[i] {
+                new[j] = Some(prev.attractors[i].label);
+                used[i] = true;
+            }
         }
-    }
-    let axis = |lo: f64, hi: f64, n: usize| {
-        let s = (hi - lo).max(1.0);
-        let (a, b) = (lo - 0.5 * s, hi + 0.5 * s);
-        Range {
-            start: a,
-            stop: if n == 1 { a } else { b },
-            count: n,
+        let map: Vec<(i64, i64)> = cur
+            .attractors
+            .iter()
+            .zip(new)
+            .map(|(a, n)| {
+                let l = n.unwrap_or_else(|| {
+                    next += 1;
+                    next - 1
+                });
+                (a.label, l)
+            })
+            .collect();
+        let relabel = |l: i64| map.iter().find(|m| m.0 == l).map_or(l, |m| m.1);
+        for o in &mut cur.outcomes {
+            o.label = relabel(o.label);
         }
-    };
-    if bx.iter().all(|v| v.is_finite()) {
-        IcGrid {
-            x0: axis(bx[0], bx[1], counts.0),
-            v0: axis(bx[2], bx[3], counts.1),
+        for a in &mut cur.attractors {
+            a.label = relabel(a.label);
         }
-    } else {
-        let xr = points.first().map_or(0.0, |p| model.rest(p).0);
-        IcGrid {
-            x0: axis(xr - 2.0, xr + 2.0, counts.0),
-            v0: axis(-2.0, 2.0, counts.1),
-        }
+        cur.attractors.sort_by_key(|a| a.label);
     }
 }
 

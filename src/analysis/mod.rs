@@ -5,9 +5,9 @@
 
 pub mod attractors;
 pub mod basin;
-pub mod continuation;
 pub mod jumps;
 pub mod labels;
+pub mod response;
 pub mod starts;
 pub mod sweep;
 pub mod windows;

@@ -136,17 +136,64 @@ mod tests {
     use std::f64::consts::PI;
 
     use super::*;
+    use crate::engine::oscillator::Eval;
     use crate::engine::settings::Method;
-    use crate::models::duffing::{Duffing, DuffingParams};
+    use crate::lanes::Real;
+
+    /// `x″ + δx′ + x = γ cos ωt`: a forced linear oscillator, whose exact
+    /// solution the trace must follow (the engine knows no model of its own).
+    struct Linear;
+
+    #[derive(Clone, Debug)]
+    struct LinearParams {
+        omega: f64,
+        delta: f64,
+        gamma: f64,
+    }
+
+    impl Oscillator for Linear {
+        type Params = LinearParams;
+        type Lanes<R: Real> = [R; 3];
+        fn new_lanes<R: Real>(&self) -> [R; 3] {
+            [R::splat(1.0), R::splat(0.0), R::splat(0.0)]
+        }
+        fn load<R: Real>(&self, l: &mut [R; 3], i: usize, p: &LinearParams) {
+            for (k, v) in [p.omega, p.delta, p.gamma].into_iter().enumerate() {
+                l[k] = l[k].with_lane(i, v);
+            }
+        }
+        fn eval<R: Real>(&self, l: &[R; 3], tau: R, y: R, v: R) -> Eval<R> {
+            let (_, c) = (l[0] * tau).sin_cos();
+            let acc = l[2] * c - l[1] * v - y;
+            Eval {
+                acc,
+                dacc_dy: R::splat(-1.0),
+                dacc_dv: -l[1],
+                x: y,
+                xd: v,
+                xdd: acc,
+            }
+        }
+        fn omega(&self, p: &LinearParams) -> f64 {
+            p.omega
+        }
+        fn with_omega(&self, p: &LinearParams, omega: f64) -> LinearParams {
+            LinearParams { omega, ..p.clone() }
+        }
+        fn rest(&self, _p: &LinearParams) -> (f64, f64) {
+            (0.0, 0.0)
+        }
+        fn mean_trace(&self, p: &LinearParams) -> f64 {
+            -p.delta
+        }
+    }
 
     #[test]
     fn linear_oscillator_matches_its_exact_solution() {
-        // x″ + δx′ + x = γ cos ωt from x = x′ = 0 (Duffing with β = 0).
-        let p = DuffingParams {
+        // x″ + δx′ + x = γ cos ωt from x = x′ = 0.
+        let p = LinearParams {
             omega: 1.3,
             delta: 0.2,
-            alpha: 1.0,
-            beta: 0.0,
             gamma: 0.7,
         };
         let s = Settings {
@@ -156,7 +203,7 @@ mod tests {
             },
             ..Settings::default()
         };
-        let tr = trace(&Duffing, &p, &s, (0.0, 0.0), 2, 3, 16);
+        let tr = trace(&Linear, &p, &s, (0.0, 0.0), 2, 3, 16);
         assert_eq!(tr.status, Status::Ok);
         assert_eq!(tr.points.len(), 3 * 16 + 1);
         // Steady-state amplitude and phase of the particular solution.

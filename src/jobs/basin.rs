@@ -9,9 +9,10 @@ use serde::Serialize;
 
 use crate::analysis::basin::{
     Basin, BasinOptions, GRID_POINTS, IcGrid, MATCH_TOL, OBSERVE_RECORD, RANGE_GRID_POINTS, ROUNDS,
-    basins, response_grid,
+    basins,
 };
 use crate::analysis::labels::TOL;
+use crate::analysis::response::response_grid;
 use crate::error::{Error, Result};
 use crate::io::parquet;
 use crate::io::schema::basins::{attractors_columns, basins_columns};
