@@ -172,7 +172,7 @@ fn continuation_keeps_the_label_of_each_branch() {
             .for_each(|a| a.label = swap(a.label));
         b.attractors.sort_by_key(|a| a.label);
     }
-    gearscan::analysis::continuation::continue_labels(&mut bs, opts.match_tol);
+    gearscan::analysis::basin::continue_labels(&mut bs, opts.match_tol);
     let big = |b: &Basin<DuffingParams>| {
         let a = b
             .attractors
@@ -209,7 +209,7 @@ fn continuation_keeps_the_label_of_each_branch() {
         a.orbit.iter_mut().for_each(|p| p.0 += 100.0);
     }
     let mut seq = vec![bs[0].clone(), far, bs[2].clone()];
-    gearscan::analysis::continuation::continue_labels(&mut seq, opts.match_tol);
+    gearscan::analysis::basin::continue_labels(&mut seq, opts.match_tol);
     let labels =
         |b: &Basin<DuffingParams>| b.attractors.iter().map(|a| a.label).collect::<Vec<_>>();
     assert_eq!(labels(&seq[1]), [3, 4]);
