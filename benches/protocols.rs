@@ -13,7 +13,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use gearscan::engine::flow::{Case, Flow, Method, integrate};
+use gearscan::engine::flow::{Case, Flow, FlowMethod, integrate};
 use gearscan::lanes::{Real, Wide, Wide4, Wide8};
 use gearscan::models::pendulum::{Pendulum, PendulumParams};
 use gearscan::models::protocols as protocol;
@@ -27,7 +27,7 @@ fn one<R: Real, F: Flow<N>, const N: usize>(
     flow: &F,
     cases: &[Case<F::Params, N>],
     span: (f64, f64),
-    method: Method,
+    method: FlowMethod,
     threads: usize,
 ) {
     let mut g = c.benchmark_group(group);
@@ -41,7 +41,7 @@ fn one<R: Real, F: Flow<N>, const N: usize>(
 fn lorenz(c: &mut Criterion) {
     let cases = protocol::lorenz_cases(protocol::LORENZ_N / 16);
     let (f, span) = (protocol::LORENZ, protocol::LORENZ_SPAN);
-    let m = Method::Rk4 {
+    let m = FlowMethod::Rk4 {
         steps: protocol::LORENZ_STEPS,
     };
     let g = "lorenz_rk4_32768";

@@ -2,19 +2,19 @@
 //! exact solutions, the pendulum's attractors, independence of thread count
 //! and batch position, and the `ensemble` command.
 
-use gearscan::engine::flow::{Case, Flow, Method, Outcome, integrate};
+use gearscan::engine::flow::{Case, Flow, FlowEnd, FlowMethod, integrate};
 use gearscan::engine::record::Status;
 use gearscan::lanes::{Real, Wide4, Wide8};
 use gearscan::models::pendulum::{Pendulum, PendulumParams};
 use gearscan::models::protocols::{self as protocol, Attractor};
 
-fn bits<const N: usize>(o: &[Outcome<N>]) -> Vec<([u64; N], u64, u64, Status)> {
+fn bits<const N: usize>(o: &[FlowEnd<N>]) -> Vec<([u64; N], u64, u64, Status)> {
     o.iter()
         .map(|o| (o.y.map(f64::to_bits), o.steps, o.rejects, o.status))
         .collect()
 }
 
-const RK4_1000: Method = Method::Rk4 { steps: 1000 };
+const RK4_1000: FlowMethod = FlowMethod::Rk4 { steps: 1000 };
 
 #[test]
 fn lorenz_lanes_match_the_scalar_path_bitwise() {
@@ -31,7 +31,7 @@ fn lorenz_lanes_match_the_scalar_path_bitwise() {
         bits(&scalar),
         bits(&integrate::<Wide8, _, 3>(&flow, &cases, span, RK4_1000, 2))
     );
-    let dp5 = Method::Dp5Fixed { steps: 1000 };
+    let dp5 = FlowMethod::Dp5Fixed { steps: 1000 };
     assert_eq!(
         bits(&integrate::<f64, _, 3>(&flow, &cases, span, dp5, 1)),
         bits(&integrate::<Wide8, _, 3>(&flow, &cases, span, dp5, 2))
@@ -94,7 +94,7 @@ impl Flow<2> for Oscillator {
 }
 
 /// Largest global error at t = 2 over ω ∈ {0.5, 1, 1.5, 2}, from y = (1, 0).
-fn oscillator_error<R: Real>(method: Method, t1: f64) -> f64 {
+fn oscillator_error<R: Real>(method: FlowMethod, t1: f64) -> f64 {
     let cases: Vec<_> = [0.5, 1.0, 1.5, 2.0]
         .map(|w| Case {
             params: w,
@@ -114,11 +114,11 @@ fn oscillator_error<R: Real>(method: Method, t1: f64) -> f64 {
 
 #[test]
 fn fixed_steps_converge_at_orders_four_and_five() {
-    let order = |m: fn(u64) -> Method| {
+    let order = |m: fn(u64) -> FlowMethod| {
         (oscillator_error::<Wide8>(m(40), 2.0) / oscillator_error::<Wide8>(m(80), 2.0)).log2()
     };
-    let p4 = order(|steps| Method::Rk4 { steps });
-    let p5 = order(|steps| Method::Dp5Fixed { steps });
+    let p4 = order(|steps| FlowMethod::Rk4 { steps });
+    let p5 = order(|steps| FlowMethod::Dp5Fixed { steps });
     assert!((p4 - 4.0).abs() < 0.15, "RK4 order {p4}");
     assert!((p5 - 5.0).abs() < 0.3, "DP5 order {p5}");
 }
@@ -126,7 +126,7 @@ fn fixed_steps_converge_at_orders_four_and_five() {
 #[test]
 fn adaptive_dp5_meets_its_tolerance_on_an_exact_solution() {
     for (tol, bound) in [(1e-6, 1e-4), (1e-9, 1e-7)] {
-        let m = Method::Dp54 {
+        let m = FlowMethod::Dp54 {
             rtol: tol,
             atol: tol,
             h0: 0.1,
@@ -160,7 +160,7 @@ fn a_blow_up_is_reported_not_hidden() {
         params: (),
         y0: [1.0],
     }; 3];
-    let m = Method::Dp54 {
+    let m = FlowMethod::Dp54 {
         rtol: 1e-8,
         atol: 1e-8,
         h0: 0.01,
@@ -169,8 +169,13 @@ fn a_blow_up_is_reported_not_hidden() {
     for o in integrate::<Wide8, _, 1>(&Blowup, &cases, (0.0, 2.0), m, 1) {
         assert_ne!(o.status, Status::Ok, "{o:?}");
     }
-    let fixed =
-        integrate::<Wide8, _, 1>(&Blowup, &cases, (0.0, 2.0), Method::Rk4 { steps: 100 }, 1);
+    let fixed = integrate::<Wide8, _, 1>(
+        &Blowup,
+        &cases,
+        (0.0, 2.0),
+        FlowMethod::Rk4 { steps: 100 },
+        1,
+    );
     assert!(
         fixed.iter().all(|o| o.status == Status::Diverged),
         "{fixed:?}"

@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use gearscan::engine::flow::{Case, Flow, Method, Outcome, integrate};
+use gearscan::engine::flow::{Case, Flow, FlowEnd, FlowMethod, integrate};
 use gearscan::engine::record::Status;
 use gearscan::io::parquet::{prepare_output_dir, write_table};
 use gearscan::io::table::{Column, Metadata, Values};
@@ -45,9 +45,9 @@ fn run_width<F: Flow<N>, const N: usize>(
     flow: &F,
     cases: &[Case<F::Params, N>],
     span: (f64, f64),
-    method: Method,
+    method: FlowMethod,
     threads: usize,
-) -> Vec<Outcome<N>> {
+) -> Vec<FlowEnd<N>> {
     match width {
         1 => integrate::<f64, F, N>(flow, cases, span, method, threads),
         4 => integrate::<Wide4, F, N>(flow, cases, span, method, threads),
@@ -89,8 +89,8 @@ fn lorenz(
 ) -> anyhow::Result<()> {
     let steps = protocol::LORENZ_STEPS;
     let (method, name) = match a.method {
-        FixedMethod::Rk4 => (Method::Rk4 { steps }, "RK4"),
-        FixedMethod::Dp5 => (Method::Dp5Fixed { steps }, "DP5 (fixed)"),
+        FixedMethod::Rk4 => (FlowMethod::Rk4 { steps }, "RK4"),
+        FixedMethod::Dp5 => (FlowMethod::Dp5Fixed { steps }, "DP5 (fixed)"),
     };
     let flow = protocol::LORENZ;
     let cases = protocol::lorenz_cases(n);
@@ -148,7 +148,7 @@ fn pendulum(
     let p = PendulumParams::BSTAB;
     let cases = protocol::pendulum_cases(n, a.seed, p);
     let method = protocol::PENDULUM_METHOD;
-    let Method::Dp54 { rtol, atol, .. } = method else {
+    let FlowMethod::Dp54 { rtol, atol, .. } = method else {
         unreachable!("the pendulum protocol is adaptive")
     };
     let [(t0, t1), (w0, w1)] = protocol::pendulum_box(&p);
@@ -224,7 +224,7 @@ fn pendulum(
 }
 
 /// The final state, steps, rejects and status of every trajectory.
-fn state_columns<const N: usize>(out: &[Outcome<N>], names: &[&str; N]) -> Vec<Column> {
+fn state_columns<const N: usize>(out: &[FlowEnd<N>], names: &[&str; N]) -> Vec<Column> {
     let mut cols: Vec<Column> = (0..N)
         .map(|k| Column {
             name: format!("{}_end", names[k]),

@@ -8,7 +8,7 @@
 //! list of [`Case`]s over `threads` rayon workers, each worker pulling work
 //! from one shared atomic counter:
 //!
-//! * [`Method::Rk4`] (and [`Method::Dp5Fixed`]): fixed steps, every lane in
+//! * [`FlowMethod::Rk4`] (and [`FlowMethod::Dp5Fixed`]): fixed steps, every lane in
 //!   lockstep; a worker claims [`GROUPS`] × `R::LANES` cases at a time and
 //!   steps its groups one after another inside the step loop, so the
 //!   out-of-order core overlaps their independent dependency chains (four
@@ -16,7 +16,7 @@
 //!   constant step into its coefficients (one `mul_add` per stage and
 //!   component), which runs Lorenz 25% faster than the general
 //!   [`crate::engine::tableau::rk4_step`]; DP5 reuses [`dp5_step`].
-//! * [`Method::Dp54`]: adaptive Dormand–Prince 5(4) with per-lane step size,
+//! * [`FlowMethod::Dp54`]: adaptive Dormand–Prince 5(4) with per-lane step size,
 //!   accept/reject and clock; a lane that reaches the end time is written out
 //!   and refilled with the next case of the queue at once, so lanes stay busy
 //!   although cases take different numbers of steps. The step control is
@@ -64,7 +64,7 @@ pub struct Case<P, const N: usize> {
 
 /// The end of one trajectory.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Outcome<const N: usize> {
+pub struct FlowEnd<const N: usize> {
     /// State at the end time (or where it stopped, for a failed case).
     pub y: [f64; N],
     /// Accepted steps.
@@ -74,9 +74,9 @@ pub struct Outcome<const N: usize> {
     pub status: Status,
 }
 
-impl<const N: usize> Default for Outcome<N> {
+impl<const N: usize> Default for FlowEnd<N> {
     fn default() -> Self {
-        Outcome {
+        FlowEnd {
             y: [f64::NAN; N],
             steps: 0,
             rejects: 0,
@@ -87,7 +87,7 @@ impl<const N: usize> Default for Outcome<N> {
 
 /// The stepping method of an ensemble run.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Method {
+pub enum FlowMethod {
     /// Classic RK4 with `steps` equal steps over the span (the step folded
     /// into the coefficients: agrees with [`crate::engine::tableau::rk4_step`] to
     /// rounding, not bitwise).
@@ -119,9 +119,9 @@ pub fn integrate<R: Real, F: Flow<N>, const N: usize>(
     flow: &F,
     cases: &[Case<F::Params, N>],
     span: (f64, f64),
-    method: Method,
+    method: FlowMethod,
     threads: usize,
-) -> Vec<Outcome<N>> {
+) -> Vec<FlowEnd<N>> {
     let next = AtomicUsize::new(0);
     let done = Mutex::new(Vec::with_capacity(cases.len()));
     let pool = rayon::ThreadPoolBuilder::new()
@@ -129,7 +129,7 @@ pub fn integrate<R: Real, F: Flow<N>, const N: usize>(
         .build()
         .expect("a rayon pool of the requested size");
     let per_claim = match method {
-        Method::Dp54 { .. } => 1,
+        FlowMethod::Dp54 { .. } => 1,
         _ => GROUPS * R::LANES,
     };
     let workers = pool
@@ -141,13 +141,13 @@ pub fn integrate<R: Real, F: Flow<N>, const N: usize>(
             s.spawn(|_| {
                 let mut out = Vec::new();
                 match method {
-                    Method::Rk4 { steps } => {
+                    FlowMethod::Rk4 { steps } => {
                         fixed::<R, F, N>(flow, cases, span, steps, false, &next, &mut out)
                     }
-                    Method::Dp5Fixed { steps } => {
+                    FlowMethod::Dp5Fixed { steps } => {
                         fixed::<R, F, N>(flow, cases, span, steps, true, &next, &mut out)
                     }
-                    Method::Dp54 { .. } => {
+                    FlowMethod::Dp54 { .. } => {
                         let mut batches: [Adaptive<R, F, N>; ADAPTIVE_GROUPS] =
                             std::array::from_fn(|_| {
                                 Adaptive::new(flow, cases, span, method, &next)
@@ -161,7 +161,7 @@ pub fn integrate<R: Real, F: Flow<N>, const N: usize>(
             });
         }
     });
-    let mut results = vec![Outcome::default(); cases.len()];
+    let mut results = vec![FlowEnd::default(); cases.len()];
     for (i, o) in done.into_inner().expect("no panics while holding the lock") {
         results[i] = o;
     }
@@ -182,7 +182,7 @@ fn fixed<R: Real, F: Flow<N>, const N: usize>(
     steps: u64,
     dp5: bool,
     next: &AtomicUsize,
-    out: &mut Vec<(usize, Outcome<N>)>,
+    out: &mut Vec<(usize, FlowEnd<N>)>,
 ) {
     let block = GROUPS * R::LANES;
     let h = (t1 - t0) / steps as f64;
@@ -245,7 +245,7 @@ fn fixed<R: Real, F: Flow<N>, const N: usize>(
                 };
                 out.push((
                     first + j,
-                    Outcome {
+                    FlowEnd {
                         y: yi,
                         steps,
                         rejects: 0,
@@ -315,17 +315,17 @@ impl<'a, R: Real, F: Flow<N>, const N: usize> Adaptive<'a, R, F, N> {
         flow: &'a F,
         cases: &'a [Case<F::Params, N>],
         (t0, t1): (f64, f64),
-        method: Method,
+        method: FlowMethod,
         next: &'a AtomicUsize,
     ) -> Self {
-        let Method::Dp54 {
+        let FlowMethod::Dp54 {
             rtol,
             atol,
             h0,
             max_steps,
         } = method
         else {
-            unreachable!("the adaptive driver runs Method::Dp54")
+            unreachable!("the adaptive driver runs FlowMethod::Dp54")
         };
         let z = R::splat(0.0);
         let mut b = Adaptive {
@@ -397,7 +397,7 @@ impl<'a, R: Real, F: Flow<N>, const N: usize> Adaptive<'a, R, F, N> {
     /// One attempted step in every lane; finished lanes are written to `out`
     /// and refilled. Returns false once every lane is idle.
     #[inline(always)]
-    fn step(&mut self, out: &mut Vec<(usize, Outcome<N>)>) -> bool {
+    fn step(&mut self, out: &mut Vec<(usize, FlowEnd<N>)>) -> bool {
         if !self.active.any() {
             return false;
         }
@@ -436,7 +436,7 @@ impl<'a, R: Real, F: Flow<N>, const N: usize> Adaptive<'a, R, F, N> {
 
     /// Write out the lanes of `ended` and refill them from the queue.
     #[cold]
-    fn finish(&mut self, ended: R::Mask, landed: R::Mask, out: &mut Vec<(usize, Outcome<N>)>) {
+    fn finish(&mut self, ended: R::Mask, landed: R::Mask, out: &mut Vec<(usize, FlowEnd<N>)>) {
         let (eb, lb) = (ended.bits(), landed.bits());
         let mut fresh = R::none();
         for i in 0..R::LANES {
@@ -454,7 +454,7 @@ impl<'a, R: Real, F: Flow<N>, const N: usize> Adaptive<'a, R, F, N> {
             };
             out.push((
                 self.case[i],
-                Outcome {
+                FlowEnd {
                     y,
                     steps: self.steps.lane(i) as u64,
                     rejects: self.rejects.lane(i) as u64,
@@ -474,7 +474,7 @@ impl<'a, R: Real, F: Flow<N>, const N: usize> Adaptive<'a, R, F, N> {
 /// The adaptive driver: step the worker's batches in turn until all are idle.
 fn adaptive<R: Real, F: Flow<N>, const N: usize>(
     batches: &mut [Adaptive<R, F, N>],
-    out: &mut Vec<(usize, Outcome<N>)>,
+    out: &mut Vec<(usize, FlowEnd<N>)>,
 ) {
     loop {
         let mut any = false;

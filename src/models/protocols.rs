@@ -2,7 +2,7 @@
 //! Lorenz ensemble of the DiffEqGPU paper and the pendulum basin-stability
 //! run of bSTAB and pyBasin.
 
-use crate::engine::flow::{Case, Method};
+use crate::engine::flow::{Case, FlowMethod};
 use crate::models::lorenz::Lorenz;
 use crate::models::pendulum::PendulumParams;
 
@@ -40,7 +40,7 @@ pub const PENDULUM_N: usize = 100_000;
 pub const PENDULUM_SPAN: (f64, f64) = (0.0, 1000.0);
 /// pyBasin's solver settings: Dopri5, rtol 1e-8, atol 1e-6, dt0 0.1
 /// (`benchmarks/solver_comparison/benchmark_solver_comparison.py`).
-pub const PENDULUM_METHOD: Method = Method::Dp54 {
+pub const PENDULUM_METHOD: FlowMethod = FlowMethod::Dp54 {
     rtol: 1e-8,
     atol: 1e-6,
     h0: 0.1,
