@@ -53,6 +53,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
                 .clone()
                 .unwrap_or_else(|| report::default_out("basin"));
             with_scenario!(&s, |s| {
+                // Refuse a used directory before the banner says it starts.
                 gearscan::io::parquet::prepare_output_dir(&out)?;
                 report::basin_start(&spec, &out);
                 let result = jobs::basin::job(s, &spec, &out, a.case.threads)?;

@@ -25,13 +25,8 @@ fn sweep_of<M: Model>(s: &mut Scenario<M>, refine: Option<f64>) -> Result<Sweep>
     if let Some(sw) = s.sweep.take() {
         return Ok(sw);
     }
-    let omega = if M::NAME == "gear" {
-        "0.01:1:199"
-    } else {
-        "0.5:2:151"
-    };
     Ok(Sweep {
-        omega: Range::parse("omega", omega)?,
+        omega: Range::parse("omega", M::SWEEP_OMEGA)?,
         line: None,
         direction: Direction::Both,
         refine,
@@ -236,8 +231,8 @@ impl PointArgs {
 }
 
 impl GridArgs {
-    /// The grid scenario; with no axis given, the gear model's built-in
-    /// default grid (one case for the other models).
+    /// The grid scenario; with none of --omega, --fp, --a given, the
+    /// model's default axes ([`Model::GRID_AXES`]) before any --axis.
     pub fn scenario(&self) -> Result<AnyScenario> {
         let mut s = self.case.scenario(None, "paper")?;
         gear_axes(&s, [("--fp", self.fp.is_some()), ("--a", self.a.is_some())])?;
@@ -248,14 +243,15 @@ impl GridArgs {
     fn apply<M: Model>(&self, s: &mut Scenario<M>) -> Result<()> {
         s.sweep = None;
         let given = [("omega", &self.omega), ("f_p", &self.fp), ("a", &self.a)];
-        let default = M::NAME == "gear" && given.iter().all(|(_, v)| v.is_none());
-        for (name, text) in given {
-            let text = match (text, default, name) {
-                (Some(t), _, _) => t.as_str(),
-                (None, true, "omega") => "0.05:1:96",
-                (None, true, "f_p") => "0.1:2:5",
-                _ => continue,
-            };
+        let defaults: &[(&str, &str)] = if given.iter().all(|(_, v)| v.is_none()) {
+            M::GRID_AXES
+        } else {
+            &[]
+        };
+        let flags = given
+            .iter()
+            .filter_map(|(n, v)| v.as_deref().map(|t| (*n, t)));
+        for (name, text) in flags.chain(defaults.iter().copied()) {
             let range = Range::parse(name, text)?;
             s.axes.push(Axis {
                 name: name.into(),

@@ -78,6 +78,11 @@ pub trait Model: Oscillator<Params: Named> + Clone + std::fmt::Debug + 'static {
     fn labels(setup: &Self::Setup) -> Vec<(&'static str, String)>;
     /// The parameters a one-line summary of a case shows.
     fn headline() -> &'static [&'static str];
+    /// ω of a sweep when neither the scenario nor the flags give one.
+    const SWEEP_OMEGA: &'static str = "0.5:2:151";
+    /// The axes (name, range) of a grid given no axis of its own; none:
+    /// one case.
+    const GRID_AXES: &'static [(&'static str, &'static str)] = &[];
     /// The offset (e, e′) between the observed x and the absolute
     /// displacement y = x + e at in-period time τ (the gear model's STE; 0
     /// for the others), for dense traces.

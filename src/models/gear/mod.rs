@@ -29,6 +29,9 @@ pub struct GearSetup {
 
 impl Model for Gear {
     const NAME: &'static str = "gear";
+    const SWEEP_OMEGA: &'static str = "0.01:1:199";
+    const GRID_AXES: &'static [(&'static str, &'static str)] =
+        &[("omega", "0.05:1:96"), ("f_p", "0.1:2:5")];
     type Setup = GearSetup;
     fn build(setup: &GearSetup, harmonics: usize) -> Self {
         Gear {
