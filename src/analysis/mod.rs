@@ -5,6 +5,7 @@
 
 pub mod attractors;
 pub mod basin;
+pub mod continuation;
 pub mod jumps;
 pub mod labels;
 pub mod response;
