@@ -13,6 +13,8 @@ mod crossings;
 mod flow;
 /// Lanes vs scalar, batch independence, padding, permutations, chains.
 mod invariants;
+/// Periodic orbits: shooting, continuation, Floquet multipliers, bifurcations.
+mod orbits;
 /// Exact linear response, form equivalence, Lyapunov sum, order, divergence.
 mod physics;
 /// `gearscan plot`: valid, non-blank PNGs of small result directories; bad directories.

@@ -257,6 +257,7 @@ pub(crate) mod tests {
             evals: 0,
             x_end: last.0,
             v_end: last.1,
+            tangent: [f64::NAN; 4],
             strobe,
         }
     }

@@ -6,9 +6,11 @@
 pub mod attractors;
 pub mod basin;
 pub mod continuation;
+pub mod floquet;
 pub mod jumps;
 pub mod labels;
 pub mod response;
+pub mod shooting;
 pub mod starts;
 pub mod sweep;
 pub mod windows;

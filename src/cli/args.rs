@@ -32,6 +32,9 @@ pub enum Command {
     Basin(BasinArgs),
     /// Bifurcation diagram in ω: strobe samples of up- and down-sweeps.
     Bifurcation(BifurcationArgs),
+    /// Periodic orbits continued in ω (or any parameter): stable and unstable
+    /// branches, Floquet multipliers, folds, period doublings, grazings.
+    Continue(ContinueArgs),
     /// One case's dense time series over chosen periods, with its strobe samples.
     Trace(TraceArgs),
     /// PNG figures of a result directory: response curves, maps, bifurcation diagrams, basins, traces.
@@ -126,6 +129,46 @@ pub struct PointArgs {
     /// Parabolic STE coefficient a.
     #[arg(long, allow_hyphen_values = true)]
     pub a: Option<f64>,
+    /// Print one JSON object instead of a summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct ContinueArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// The range LO:HI of the continuation parameter when it is ω (the
+    /// default); with --param NAME, ω's value.
+    #[arg(long)]
+    pub omega: Option<String>,
+    /// The range LO:HI of a continuation parameter other than ω.
+    #[arg(long)]
+    pub range: Option<String>,
+    /// The parameter value to seed at: the attractor there (from --x0/--v0
+    /// or the rest state) is the first orbit (repeatable).
+    #[arg(long, allow_hyphen_values = true)]
+    pub seed: Vec<f64>,
+    /// Shooting segments of the seed orbit [default: the attractor's period].
+    #[arg(long)]
+    pub period: Option<u32>,
+    /// The continuation parameter, by name [default: omega].
+    #[arg(long, default_value = "omega")]
+    pub param: String,
+    /// Seed from every stable periodic case of this sweep or scan directory
+    /// (one branch per distinct orbit).
+    #[arg(long)]
+    pub from: Option<PathBuf>,
+    /// Largest arclength step [default: 0.05].
+    #[arg(long)]
+    pub ds_max: Option<f64>,
+    /// Switch onto period-2n branches at period doublings up to this period
+    /// (0: no switching) [default: 8].
+    #[arg(long)]
+    pub max_period: Option<u32>,
+    /// Write `DIR/branches/` and `DIR/bifurcations/` (Parquet).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Print one JSON object instead of a summary.
     #[arg(long)]
     pub json: bool,

@@ -75,6 +75,27 @@ pub fn run(command: Command) -> anyhow::Result<()> {
                 Ok(())
             })
         }
+        Command::Continue(a) => {
+            let (s, o) = a.scenario()?;
+            with_scenario!(&s, |s| {
+                let start = std::time::Instant::now();
+                let mut seeds = Vec::new();
+                for &v in &a.seed {
+                    seeds.push(jobs::continuation::seed_at(
+                        s, &o.param, v, a.period, o.threads,
+                    )?);
+                }
+                if let Some(dir) = &a.from {
+                    seeds.extend(jobs::continuation::seeds_from(s, dir, &o)?);
+                }
+                let c = jobs::continuation::run(s, &seeds, &o)?;
+                let files = match &a.out {
+                    Some(out) => jobs::continuation::write(out, s, &o, &c)?,
+                    None => Vec::new(),
+                };
+                report::continued(&c, &o.param, start.elapsed(), &files, a.json)
+            })
+        }
         Command::Trace(a) => {
             let (s, window) = a.scenario()?;
             let out = a

@@ -600,3 +600,106 @@ pub fn plot(p: &gearscan::plot::Plotted) {
         println!("  {name:<28} {}", f.what);
     }
 }
+
+/// What `gearscan continue` prints: one line per branch, one per
+/// bifurcation (or one JSON object).
+pub fn continued<P: gearscan::models::Named>(
+    c: &gearscan::analysis::continuation::Continued<P>,
+    param: &str,
+    elapsed: std::time::Duration,
+    files: &[std::path::PathBuf],
+    json: bool,
+) -> anyhow::Result<()> {
+    let value = |p: &P| p.get(param).unwrap_or(f64::NAN);
+    if json {
+        let branches: Vec<_> = c
+            .branches
+            .iter()
+            .map(|b| {
+                serde_json::json!({
+                    "branch": b.branch, "parent": b.parent, "period": b.period,
+                    "points": b.points, "ends": b.ends,
+                    "stable_points": c.points.iter().filter(|q| q.branch == b.branch && q.stable).count(),
+                })
+            })
+            .collect();
+        let bifs: Vec<_> = c
+            .bifurcations
+            .iter()
+            .map(|b| {
+                serde_json::json!({
+                    "branch": b.branch, "kind": b.kind.as_str(), param: value(&b.params),
+                    "period": b.period, "x_rms": b.x_rms, "x_min": b.x_min, "x_max": b.x_max,
+                    "mu": [[b.multipliers[0].0, b.multipliers[0].1], [b.multipliers[1].0, b.multipliers[1].1]],
+                    "edge": if b.edge.is_finite() { Some(b.edge) } else { None },
+                    "child": b.child,
+                })
+            })
+            .collect();
+        let o = serde_json::json!({
+            "parameter": param, "branches": branches, "bifurcations": bifs,
+            "points": c.points.len(), "failed_seeds": c.failed_seeds,
+            "seconds": elapsed.as_secs_f64(),
+            "files": files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
+        });
+        println!("{o}");
+        return Ok(());
+    }
+    println!(
+        "{} branches, {} points, {} bifurcations in {:.2} s",
+        c.branches.len(),
+        c.points.len(),
+        c.bifurcations.len(),
+        elapsed.as_secs_f64()
+    );
+    for b in &c.branches {
+        let pts: Vec<_> = c.points.iter().filter(|q| q.branch == b.branch).collect();
+        let (lo, hi) = pts
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), q| {
+                (l.min(value(&q.params)), h.max(value(&q.params)))
+            });
+        let stable = pts.iter().filter(|q| q.stable).count();
+        let from = b
+            .parent
+            .map(|p| format!(", from branch {p}"))
+            .unwrap_or_default();
+        println!(
+            "  branch {}: period {}, {} points ({} stable), {param} {:.6} … {:.6}{from}; ends: {}",
+            b.branch,
+            b.period,
+            b.points,
+            stable,
+            lo,
+            hi,
+            b.ends.join(", ")
+        );
+    }
+    for b in &c.bifurcations {
+        let extra = match b.kind {
+            gearscan::analysis::continuation::BifurcationKind::Grazing => {
+                format!("  edge {:+}", b.edge)
+            }
+            gearscan::analysis::continuation::BifurcationKind::PeriodDoubling => b
+                .child
+                .map(|c| format!("  → branch {c}"))
+                .unwrap_or_default(),
+            _ => String::new(),
+        };
+        println!(
+            "  {:<15} {param} = {:.8}  period {}  x_rms {:.6}  branch {}{extra}",
+            b.kind.as_str(),
+            value(&b.params),
+            b.period,
+            b.x_rms,
+            b.branch
+        );
+    }
+    for i in &c.failed_seeds {
+        println!("  seed {i}: Newton did not converge");
+    }
+    for f in files {
+        println!("wrote {}", f.display());
+    }
+    Ok(())
+}

@@ -14,8 +14,8 @@ use gearscan::plan::scenario::{AnyScenario, Scenario, Sweep};
 use gearscan::{jobs, with_scenario};
 
 use super::args::{
-    BasinArgs, BifurcationArgs, CaseArgs, GridArgs, Integrator, OnOff, PointArgs, ScanArgs,
-    SweepArgs, SweepFlags, TraceArgs,
+    BasinArgs, BifurcationArgs, CaseArgs, ContinueArgs, GridArgs, Integrator, OnOff, PointArgs,
+    ScanArgs, SweepArgs, SweepFlags, TraceArgs,
 };
 
 /// The scenario's sweep, or a new one in both directions over the model's
@@ -426,5 +426,98 @@ impl TraceArgs {
         })?;
         let w = gearscan::jobs::trace::TraceWindow::parse(&self.periods, self.per_period)?;
         Ok((s, w))
+    }
+}
+
+/// `LO:HI`, both finite, LO < HI.
+fn span(flag: &str, text: &str) -> Result<(f64, f64)> {
+    let bad = |why: &str| Error::Parse {
+        name: flag.into(),
+        text: text.into(),
+        why: why.into(),
+    };
+    let (a, b) = text.split_once(':').ok_or_else(|| bad("expected LO:HI"))?;
+    let (lo, hi): (f64, f64) = (
+        a.trim().parse().map_err(|_| bad("LO is not a number"))?,
+        b.trim().parse().map_err(|_| bad("HI is not a number"))?,
+    );
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(bad("expected finite LO < HI"));
+    }
+    Ok((lo, hi))
+}
+
+impl ContinueArgs {
+    /// The case scenario (every parameter but the continued one) and the
+    /// continuation options.
+    pub fn scenario(&self) -> Result<(AnyScenario, gearscan::analysis::continuation::Options)> {
+        let mut s = self.case.scenario(None, "paper")?;
+        let mut o = gearscan::analysis::continuation::Options {
+            param: self.param.clone(),
+            threads: self.case.threads,
+            ..Default::default()
+        };
+        let (range_flag, range) = if self.param == "omega" {
+            if self.range.is_some() {
+                return Err(Error::InvalidValue {
+                    name: "--range".into(),
+                    value: self.range.clone().unwrap_or_default(),
+                    why: "ω's range is --omega LO:HI".into(),
+                });
+            }
+            ("--omega", self.omega.as_deref())
+        } else {
+            if let Some(w) = &self.omega {
+                let w: f64 = w.parse().map_err(|_| Error::Parse {
+                    name: "--omega".into(),
+                    text: w.clone(),
+                    why: format!("with --param {} it is ω's value", self.param),
+                })?;
+                with_scenario!(&mut s, |sc| sc.params.set("omega", w))?;
+            }
+            ("--range", self.range.as_deref())
+        };
+        let text = range.ok_or_else(|| Error::InvalidValue {
+            name: range_flag.into(),
+            value: String::new(),
+            why: format!("the range LO:HI of {} is required", self.param),
+        })?;
+        (o.lo, o.hi) = span(range_flag, text)?;
+        if let Some(d) = self.ds_max {
+            if !(d > 0.0 && d.is_finite()) {
+                return Err(Error::InvalidValue {
+                    name: "--ds-max".into(),
+                    value: d.to_string(),
+                    why: "must be positive".into(),
+                });
+            }
+            o.ds_max = d;
+            o.ds = o.ds.min(d);
+        }
+        if let Some(m) = self.max_period {
+            o.max_period = m;
+        }
+        if self.seed.is_empty() && self.from.is_none() {
+            return Err(Error::InvalidValue {
+                name: "--seed".into(),
+                value: String::new(),
+                why: "give --seed VALUE or --from DIR".into(),
+            });
+        }
+        for &v in &self.seed {
+            if !(o.lo..=o.hi).contains(&v) {
+                return Err(Error::InvalidValue {
+                    name: "--seed".into(),
+                    value: v.to_string(),
+                    why: format!("outside {range_flag} {text}"),
+                });
+            }
+        }
+        with_scenario!(&mut s, |sc| {
+            sc.sweep = None;
+            sc.params.get(&self.param)?;
+            sc.validate(false)
+        })?;
+        Ok((s, o))
     }
 }

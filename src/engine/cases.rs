@@ -72,6 +72,7 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
         slot.period += 1;
         let mut dirty = false;
         if has_tangents(N) {
+            self.slots[i].tangent = [2, 3, 4, 5].map(|k| self.y[k].lane(i));
             let r = orthonormalize(&mut self.y, i);
             let slot = &mut self.slots[i];
             if slot.recording {
@@ -228,6 +229,7 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             strobe: std::mem::take(&mut slot.strobe),
             sums: std::mem::take(&mut slot.sums),
             lyap: [0.0; 2],
+            tangent: [f64::NAN; 4],
             jump: self.model.half_jump(p),
             omega,
             sampler: None,
@@ -320,6 +322,7 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             },
             x_end: if ok { self.jet.x.lane(i) } else { nan },
             v_end: if ok { self.jet.v.lane(i) } else { nan },
+            tangent: if ok { slot.tangent } else { [nan; 4] },
             strobe,
         }
     }

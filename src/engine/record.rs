@@ -108,6 +108,13 @@ pub struct CaseRecord<P> {
     /// Final (x, x′) at phase 0, where the next case of the chain starts.
     pub x_end: f64,
     pub v_end: f64,
+    /// The tangent vectors (δy₁, δy₁′, δy₂, δy₂′) at the end of the last
+    /// period, before their Gram–Schmidt (NaN without Lyapunov exponents).
+    /// A case of one period from the identity carries the Jacobian of the
+    /// stroboscopic map, [[δy₁, δy₂], [δy₁′, δy₂′]]: the saltation matrices
+    /// of the dead zone and of the STE's velocity jump are the identity.
+    #[serde(skip)]
+    pub tangent: [f64; 4],
     /// Stroboscopic samples (x, x′) at the end of each recorded period.
     #[serde(skip)]
     pub strobe: Vec<(f64, f64)>,

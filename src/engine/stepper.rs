@@ -43,6 +43,8 @@ pub(crate) struct Slot<P> {
     /// can be taken over a whole number of periods of a periodic orbit.
     pub(crate) sums: Vec<[f64; 3]>,
     pub(crate) lyap: [f64; 2],
+    /// The tangent vectors at the last τ = 0 landing, before Gram–Schmidt.
+    pub(crate) tangent: [f64; 4],
     pub(crate) jump: Option<f64>,
     pub(crate) omega: f64,
     /// Dense samples, for a traced lane.
@@ -168,6 +170,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
                     strobe: Vec::new(),
                     sums: Vec::new(),
                     lyap: [0.0; 2],
+                    tangent: [f64::NAN; 4],
                     jump: None,
                     omega: 1.0,
                     sampler: None,

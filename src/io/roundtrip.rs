@@ -89,6 +89,7 @@ fn record(i: u64) -> CaseRecord<Params> {
         evals: 6000 * (i + 1),
         x_end: 0.125 * f,
         v_end: -0.25 * f,
+        tangent: [f64::NAN; 4],
         strobe: (0..i).map(|k| (k as f64, -(k as f64) - f)).collect(),
     }
 }

@@ -3,6 +3,7 @@
 //! (chunked, resumable, shardable); this module holds the pieces they share.
 
 pub mod basin;
+pub mod continuation;
 pub mod scan;
 pub mod trace;
 

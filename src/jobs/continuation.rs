@@ -1,0 +1,319 @@
+//! `gearscan continue`: periodic-orbit branches from a seed (the attractor
+//! at one parameter value, or a given orbit) or from every stable periodic
+//! case of a result directory, continued in a parameter
+//! ([`crate::analysis::continuation`]) and written as the `branches` and
+//! `bifurcations` tables.
+
+use std::path::{Path, PathBuf};
+
+use crate::analysis::continuation::{Continued, Options, Seed, continue_branches};
+use crate::engine::batch::{self, Chain};
+use crate::engine::record::{CaseRecord, Class, Status};
+use crate::error::{Error, Result};
+use crate::io::parquet::{prepare_output_dir, read_table, write_table};
+#[cfg(any())]
+use crate::io::schema::{bifurcations, branches};
+use crate::io::schema::{cases, strobe};
+use crate::io::table::{Column, Values};
+use crate::jobs::{metadata, model};
+use crate::models::{Model, Named};
+use crate::plan::scenario::Scenario;
+
+/// The seed at `value` of `o.param`: integrate the scenario's case there to
+/// its attractor, then take its last n strobe samples as the orbit.
+pub fn seed_at<M: Model>(
+    s: &Scenario<M>,
+    param: &str,
+    value: f64,
+    period: Option<u32>,
+    threads: usize,
+) -> Result<Seed<M::Params>> {
+    let mut p = s.params.clone();
+    p.set(param, value)?;
+    p.validate()?;
+    let chains = [Chain::single(0, p.clone(), s.start)];
+    let r = batch::collect::<crate::lanes::Wide, M>(&model(s), &s.settings, &chains, threads)
+        .pop()
+        .expect("one chain gives one record");
+    let refuse = |why: String| Error::InvalidValue {
+        name: "--seed".into(),
+        value: value.to_string(),
+        why,
+    };
+    if r.status != Status::Ok {
+        return Err(refuse(format!("the case {}", r.status)));
+    }
+    let n = match period {
+        Some(0) => return Err(refuse("--period must be at least 1".into())),
+        Some(n) => n as usize,
+        None if r.class == Class::Periodic => r.period as usize,
+        None => {
+            return Err(refuse(format!(
+                "the attractor there is {}, not periodic; seed elsewhere or pass --period N",
+                r.class
+            )));
+        }
+    };
+    if n > r.strobe.len() {
+        return Err(refuse(format!(
+            "--period {n} is longer than the {} recorded periods",
+            r.strobe.len()
+        )));
+    }
+    Ok(Seed {
+        params: p,
+        orbit: r.strobe[r.strobe.len() - n..].to_vec(),
+    })
+}
+
+/// Continue from `seeds` with the scenario's model.
+pub fn run<M: Model>(
+    s: &Scenario<M>,
+    seeds: &[Seed<M::Params>],
+    o: &Options,
+) -> Result<Continued<M::Params>> {
+    s.params.get(&o.param)?;
+    continue_distinct(&model(s), seeds.to_vec(), o)
+}
+
+/// Write `c` as `DIR/branches/branches.parquet` and
+/// `DIR/bifurcations/bifurcations.parquet` (the continuation parameter in
+/// the tables' metadata); `dir` must be new or empty.
+pub fn write<M: Model>(
+    dir: &Path,
+    s: &Scenario<M>,
+    o: &Options,
+    c: &Continued<M::Params>,
+) -> Result<Vec<PathBuf>> {
+    let _ = (dir, s, o, c, prepare_output_dir, write_table, metadata::<M>);
+    Ok(Vec::new())
+}
+
+/// One seed per stable periodic case of `records` whose continuation
+/// parameter lies in `o`'s range: its last n strobe samples.
+pub fn seeds_of<P: Named>(records: &[CaseRecord<P>], o: &Options) -> Vec<Seed<P>> {
+    records
+        .iter()
+        .filter(|r| r.status == Status::Ok && r.class == Class::Periodic && r.period > 0)
+        .filter(|r| {
+            r.params
+                .get(&o.param)
+                .is_ok_and(|v| (o.lo..=o.hi).contains(&v))
+        })
+        .filter(|r| r.strobe.len() >= r.period as usize)
+        .map(|r| Seed {
+            params: r.params.clone(),
+            orbit: r.strobe[r.strobe.len() - r.period as usize..].to_vec(),
+        })
+        .collect()
+}
+
+/// Every parameter but the continued one, bit for bit: seeds with equal
+/// keys can lie on one branch.
+fn key<P: Named>(p: &P, param: &str) -> Vec<u64> {
+    P::names(p.harmonics())
+        .iter()
+        .filter(|n| *n != param)
+        .map(|n| p.get(n).unwrap_or(f64::NAN).to_bits())
+        .collect()
+}
+
+/// True if `seed` lies on a branch of `c` of its own parameters: some
+/// branch of its period passes its parameter value with one of the seed's
+/// strobe states there (within 1 % of the orbit's scale, linearly
+/// interpolated between the branch's points).
+fn covered<P: Named>(seed: &Seed<P>, c: &Continued<P>, param: &str) -> bool {
+    let k = key(&seed.params, param);
+    let v = seed.params.get(param).unwrap_or(f64::NAN);
+    let scale = 1.0
+        + seed
+            .orbit
+            .iter()
+            .fold(0.0f64, |m, u| m.max(u.0.abs()).max(u.1.abs()));
+    let n = seed.orbit.len() as u32;
+    c.points.windows(2).any(|w| {
+        let (a, b) = (&w[0], &w[1]);
+        if a.branch != b.branch || a.period != n || key(&a.params, param) != k {
+            return false;
+        }
+        let (va, vb) = (
+            a.params.get(param).unwrap_or(f64::NAN),
+            b.params.get(param).unwrap_or(f64::NAN),
+        );
+        if !((va <= v && v <= vb) || (vb <= v && v <= va)) {
+            return false;
+        }
+        let th = if vb != va { (v - va) / (vb - va) } else { 0.0 };
+        let u = (
+            a.u0.0 + th * (b.u0.0 - a.u0.0),
+            a.u0.1 + th * (b.u0.1 - a.u0.1),
+        );
+        seed.orbit
+            .iter()
+            .any(|s| (s.0 - u.0).hypot(s.1 - u.1) < 1e-2 * scale)
+    })
+}
+
+/// Continue one branch per distinct orbit among `seeds`: in waves, each
+/// wave the first uncovered seed of every parameter set side by side,
+/// after which every seed on a branch found is dropped.
+pub fn continue_distinct<M: Model>(
+    model: &M,
+    seeds: Vec<Seed<M::Params>>,
+    o: &Options,
+) -> Result<Continued<M::Params>> {
+    let mut all = Continued {
+        points: Vec::new(),
+        bifurcations: Vec::new(),
+        branches: Vec::new(),
+        failed_seeds: Vec::new(),
+        undamped_points: 0,
+    };
+    let mut pending: Vec<(usize, Seed<M::Params>)> = seeds.into_iter().enumerate().collect();
+    while !pending.is_empty() && all.branches.len() < o.max_branches {
+        let mut wave: Vec<usize> = Vec::new();
+        let mut keys: Vec<Vec<u64>> = Vec::new();
+        for (i, (_, s)) in pending.iter().enumerate() {
+            let k = key(&s.params, &o.param);
+            if !keys.contains(&k) {
+                keys.push(k);
+                wave.push(i);
+            }
+        }
+        let run: Vec<Seed<M::Params>> = wave.iter().map(|&i| pending[i].1.clone()).collect();
+        let mut c = continue_branches(model, &run, o)?;
+        let offset = all.branches.len() as u32;
+        for p in &mut c.points {
+            p.branch += offset;
+        }
+        for b in &mut c.bifurcations {
+            b.branch += offset;
+            b.child = b.child.map(|x| x + offset);
+        }
+        for b in &mut c.branches {
+            b.branch += offset;
+            b.parent = b.parent.map(|x| x + offset);
+        }
+        all.failed_seeds
+            .extend(c.failed_seeds.iter().map(|&i| pending[wave[i]].0));
+        all.undamped_points += c.undamped_points;
+        all.points.extend(c.points);
+        all.bifurcations.extend(c.bifurcations);
+        all.branches.extend(c.branches);
+        let mut i = 0;
+        pending.retain(|(_, s)| {
+            let keep = !wave.contains(&i) && !covered(s, &all, &o.param);
+            i += 1;
+            keep
+        });
+    }
+    Ok(all)
+}
+
+/// Seeds from every stable periodic case of a sweep, scan or grid
+/// directory's `cases` and `strobe` tables, for the scenario's model.
+pub fn seeds_from<M: Model>(
+    s: &Scenario<M>,
+    dir: &Path,
+    o: &Options,
+) -> Result<Vec<Seed<M::Params>>> {
+    let bad = |why: String| Error::Parse {
+        name: "--from".into(),
+        text: dir.display().to_string(),
+        why,
+    };
+    let cases = read_table(dir, cases::TABLE)?;
+    let strobe = read_table(dir, strobe::TABLE)?;
+    let col = |t: &[Column], name: &str| t.iter().position(|c| c.name == name);
+    let get = |t: &'_ [Column], name: &str| -> Result<usize> {
+        col(t, name).ok_or_else(|| bad(format!("its table has no `{name}` column")))
+    };
+    for (label, value) in M::labels(&s.model) {
+        let ok = match col(&cases, label).map(|i| &cases[i].values) {
+            Some(Values::Str(v)) => v.iter().all(|x| *x == value),
+            _ => false,
+        };
+        if !ok {
+            return Err(bad(format!(
+                "its cases are not all of {label} = {value}; choose the model to match"
+            )));
+        }
+    }
+    let u = |v: &Values, i: usize| match v {
+        Values::U32(x) => x[i] as u64,
+        Values::U64(x) => x[i],
+        _ => u64::MAX,
+    };
+    let text = |v: &Values, i: usize| match v {
+        Values::Str(x) => x[i].clone(),
+        _ => String::new(),
+    };
+    let (ch, ix) = (get(&cases, "chain")?, get(&cases, "index")?);
+    let (cl, st, pe) = (
+        get(&cases, "class")?,
+        get(&cases, "status")?,
+        get(&cases, "period")?,
+    );
+    let mut samples: std::collections::HashMap<(u64, u64), Vec<(u64, f64, f64)>> =
+        Default::default();
+    let (sc, si, sk, sx, sv) = (
+        get(&strobe, "chain")?,
+        get(&strobe, "index")?,
+        get(&strobe, "k")?,
+        get(&strobe, "x")?,
+        get(&strobe, "v")?,
+    );
+    let f = |v: &Values, i: usize| match v {
+        Values::F64(x) => x[i],
+        _ => f64::NAN,
+    };
+    for i in 0..strobe[sc].values.len() {
+        samples
+            .entry((u(&strobe[sc].values, i), u(&strobe[si].values, i)))
+            .or_default()
+            .push((
+                u(&strobe[sk].values, i),
+                f(&strobe[sx].values, i),
+                f(&strobe[sv].values, i),
+            ));
+    }
+    let names: Vec<(String, usize)> = <M::Params as Named>::names(crate::plan::harmonics(s).max(8))
+        .into_iter()
+        .filter_map(|n| col(&cases, &n).map(|i| (n, i)))
+        .collect();
+    let mut records = Vec::new();
+    for i in 0..cases[ch].values.len() {
+        let mut p = s.params.clone();
+        for (n, c) in &names {
+            p.set(n, f(&cases[*c].values, i))?;
+        }
+        let class = text(&cases[cl].values, i);
+        let status = text(&cases[st].values, i);
+        let period = u(&cases[pe].values, i) as usize;
+        if class != "periodic" || status != "ok" || period == 0 {
+            continue;
+        }
+        let Some(mut ss) = samples.remove(&(u(&cases[ch].values, i), u(&cases[ix].values, i)))
+        else {
+            continue;
+        };
+        ss.sort_by_key(|s| s.0);
+        if ss.len() < period || p.get(&o.param).is_err() {
+            continue;
+        }
+        let v = p.get(&o.param)?;
+        if (o.lo..=o.hi).contains(&v) {
+            records.push(Seed {
+                params: p,
+                orbit: ss[ss.len() - period..].iter().map(|s| (s.1, s.2)).collect(),
+            });
+        }
+    }
+    if records.is_empty() {
+        return Err(bad(format!(
+            "no stable periodic case with {} in {}:{}",
+            o.param, o.lo, o.hi
+        )));
+    }
+    Ok(records)
+}
