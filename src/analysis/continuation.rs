@@ -131,7 +131,8 @@ pub struct Options {
     pub max_branches: usize,
     /// Integration tolerance (relative and absolute) of the segments.
     pub tol: f64,
-    /// Newton stops when its step is below this (relative to 1 + |z|).
+    /// Newton stops when its step is below this, each unknown relative to
+    /// 1 + its size (or when the steps stop shrinking below 1e-8).
     pub newton_tol: f64,
     /// Newton iterations per point at most.
     pub max_newton: u32,
@@ -155,7 +156,7 @@ impl Default for Options {
             max_period: 8,
             max_branches: 64,
             tol: 1e-11,
-            newton_tol: 1e-9,
+            newton_tol: 1e-11,
             max_newton: 10,
             refine_tol: 1e-9,
             threads: 0,
@@ -318,6 +319,8 @@ struct Newton {
     /// Where the predictor put z (for the distance guard).
     start: Vec<f64>,
     iters: u32,
+    /// The last step's relative size.
+    last: f64,
 }
 
 /// One direction of one branch.
@@ -414,6 +417,7 @@ impl<P: Named> Run<P> {
             r,
             ct: e,
             iters: 0,
+            last: f64::INFINITY,
         });
         self
     }
@@ -430,6 +434,7 @@ impl<P: Named> Run<P> {
             c,
             r,
             iters: 0,
+            last: f64::INFINITY,
         });
     }
 
@@ -475,8 +480,16 @@ impl<P: Named> Run<P> {
         if !step.iter().all(|v| v.is_finite()) {
             return self.failed(o);
         }
-        let scale = 1.0 + inf_norm(&nw.z);
-        if inf_norm(&step) < o.newton_tol * scale {
+        // The step relative to each unknown's size; converged below the
+        // tolerance, or once the steps stop shrinking below 1e-8 (the
+        // integration's noise floor of a strongly unstable orbit).
+        let r = step
+            .iter()
+            .zip(&nw.z)
+            .fold(0.0f64, |m, (d, z)| m.max(d.abs() / (1.0 + z.abs())));
+        let stalled = r < 1e-8 && r > 0.25 * nw.last;
+        nw.last = r;
+        if r < o.newton_tol || stalled {
             let t = lin.tangent(&nw.ct);
             let sol = Sol {
                 z: nw.z.clone(),
@@ -621,6 +634,7 @@ impl<P: Named> Run<P> {
                         r: bound,
                         ct: weighted(&prev.t, self.n),
                         iters: 0,
+                        last: f64::INFINITY,
                     });
                     return Vec::new();
                 }
@@ -1060,4 +1074,72 @@ fn assemble<M: Model>(
         });
     }
     out
+}
+
+/// Name, for each jump of a sweep, the fold or period doubling it falls
+/// off: a bifurcation of the branch the sweep was on before the jump (a
+/// branch of the jump's line and the `before` side's period, passing ω
+/// before the jump stably at the `before` side's x_rms within 1 %), lying
+/// between the two cases of the jump (with 2e-3 to spare). A jump from a
+/// state that is not periodic (a chaotic attractor's crisis) is left
+/// unexplained, as is one with no such bifurcation: never the nearest
+/// fold of another branch.
+pub fn explain<P: Named>(
+    jumps: &mut [crate::analysis::sweep::JumpRow],
+    c: &Continued<P>,
+    line_param: Option<&str>,
+) {
+    use crate::engine::record::{Class, Status};
+    for j in jumps.iter_mut() {
+        j.bifurcation = None;
+        let b4 = &j.before;
+        if b4.class != Class::Periodic || b4.status != Status::Ok || b4.period == 0 {
+            continue;
+        }
+        let on_line = |p: &P| line_param.is_none_or(|n| p.get(n).ok() == Some(j.line_value));
+        let omega = |p: &P| p.get("omega").unwrap_or(f64::NAN);
+        let (lo, hi) = (
+            j.omega_before.min(j.omega_after) - 2e-3,
+            j.omega_before.max(j.omega_after) + 2e-3,
+        );
+        // Does branch `id` hold the before-state at ω before the jump?
+        let holds = |id: u32| {
+            c.points.windows(2).any(|w| {
+                let (a, b) = (&w[0], &w[1]);
+                let (wa, wb) = (omega(&a.params), omega(&b.params));
+                a.branch == id
+                    && b.branch == id
+                    && a.stable
+                    && b.stable
+                    && (wa - j.omega_before) * (wb - j.omega_before) <= 0.0
+                    && {
+                        let th = if wb != wa {
+                            (j.omega_before - wa) / (wb - wa)
+                        } else {
+                            0.0
+                        };
+                        let x = a.x_rms + th * (b.x_rms - a.x_rms);
+                        (x - b4.x_rms).abs() < 1e-2 * b4.x_rms.abs().max(1e-9)
+                    }
+            })
+        };
+        j.bifurcation = c
+            .bifurcations
+            .iter()
+            .filter(|b| {
+                matches!(
+                    b.kind,
+                    BifurcationKind::Fold | BifurcationKind::PeriodDoubling
+                )
+            })
+            .filter(|b| b.period == b4.period && on_line(&b.params))
+            .filter(|b| (lo..=hi).contains(&omega(&b.params)))
+            .filter(|b| holds(b.branch))
+            .min_by(|a, b| {
+                (omega(&a.params) - j.omega_jump)
+                    .abs()
+                    .total_cmp(&(omega(&b.params) - j.omega_jump).abs())
+            })
+            .map(|b| (b.kind.as_str(), omega(&b.params)));
+    }
 }

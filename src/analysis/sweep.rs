@@ -66,6 +66,10 @@ pub struct JumpRow {
     pub after: Side,
     /// What changed, e.g. `amplitude+period`.
     pub changed: String,
+    /// The fold or period doubling of the branch the sweep was on that
+    /// the jump falls off, (kind, ω), when orbits were continued and one
+    /// was found ([`crate::analysis::continuation::explain`]).
+    pub bifurcation: Option<(&'static str, f64)>,
 }
 
 /// An ω interval of a line where more than one attractor was found (a row
@@ -194,6 +198,7 @@ pub fn analyse<M: Oscillator>(
             before: Side::of(a),
             after: Side::of(b),
             changed: changed.clone(),
+            bifurcation: None,
         })
         .collect();
     let mut windows = Vec::new();

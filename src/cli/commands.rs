@@ -70,7 +70,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
             with_scenario!(&s, |s| {
                 gearscan::io::parquet::prepare_output_dir(&out)?;
                 let (r, summary) = jobs::sweep(s, a.case.threads);
-                let files = jobs::write_sweep_part(&out, "part-00000", s, &r)?;
+                let files = jobs::write_sweep_part(&out, "part-00000", s, &r, None)?;
                 report::bifurcation(&r, &summary, &files);
                 Ok(())
             })
@@ -90,7 +90,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
                 }
                 let c = jobs::continuation::run(s, &seeds, &o)?;
                 let files = match &a.out {
-                    Some(out) => jobs::continuation::write(out, s, &o, &c)?,
+                    Some(out) => jobs::continuation::write(out, s, &c)?,
                     None => Vec::new(),
                 };
                 report::continued(&c, &o.param, start.elapsed(), &files, a.json)

@@ -73,6 +73,8 @@ struct File {
     sweep: Option<SweepFile>,
     #[serde(skip_serializing_if = "Option::is_none")]
     integration: Option<IntegrationFile>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    continuation: Option<crate::plan::scenario::Continuation>,
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -253,6 +255,16 @@ impl File {
                 s.settings.crossings = c;
             }
         }
+        if let Some(c) = self.continuation {
+            if !(c.ds_max > 0.0 && c.ds_max.is_finite()) {
+                return Err(Error::InvalidValue {
+                    name: "continuation.ds_max".into(),
+                    value: c.ds_max.to_string(),
+                    why: "must be positive".into(),
+                });
+            }
+            s.continuation = Some(c);
+        }
         if let Some(sw) = self.sweep {
             let line = match (sw.line, sw.values) {
                 (Some(name), Some(v)) => {
@@ -350,6 +362,7 @@ impl File {
                 crossings: (s.settings.crossings != Settings::default().crossings)
                     .then_some(s.settings.crossings),
             }),
+            continuation: s.continuation.clone(),
         }
     }
 }

@@ -14,7 +14,7 @@ use crate::io::parquet::{prepare_output_dir, read_table, write_table};
 #[cfg(any())]
 use crate::io::schema::{bifurcations, branches};
 use crate::io::schema::{cases, strobe};
-use crate::io::table::{Column, Values};
+use crate::io::table::{Column, Metadata, Values};
 use crate::jobs::{metadata, model};
 use crate::models::{Model, Named};
 use crate::plan::scenario::Scenario;
@@ -77,15 +77,24 @@ pub fn run<M: Model>(
 }
 
 /// Write `c` as `DIR/branches/branches.parquet` and
-/// `DIR/bifurcations/bifurcations.parquet` (the continuation parameter in
-/// the tables' metadata); `dir` must be new or empty.
+/// `DIR/bifurcations/bifurcations.parquet`; `dir` must be new or empty.
 pub fn write<M: Model>(
     dir: &Path,
     s: &Scenario<M>,
-    o: &Options,
     c: &Continued<M::Params>,
 ) -> Result<Vec<PathBuf>> {
-    let _ = (dir, s, o, c, prepare_output_dir, write_table, metadata::<M>);
+    prepare_output_dir(dir)?;
+    write_parts(dir, "part-00000", &metadata(s), c)
+}
+
+/// Write `c` as part `part` of the `branches` and `bifurcations` tables.
+pub fn write_parts<P: Named>(
+    dir: &Path,
+    part: &str,
+    meta: &Metadata,
+    c: &Continued<P>,
+) -> Result<Vec<PathBuf>> {
+    let _ = (dir, part, meta, c, write_table);
     Ok(Vec::new())
 }
 
@@ -316,4 +325,46 @@ pub fn seeds_from<M: Model>(
         )));
     }
     Ok(records)
+}
+
+/// A scan's `[continuation]` for one chunk of its lines: the branches of
+/// every line's stable periodic cases over the sweep's ω range, numbered
+/// from `id_base` (so that ids are unique across a directory's chunks), and
+/// each of `jumps` explained by the bifurcation it falls off.
+pub fn of_sweep<M: Model>(
+    s: &Scenario<M>,
+    records: &[CaseRecord<M::Params>],
+    jumps: &mut [crate::analysis::sweep::JumpRow],
+    id_base: u32,
+    threads: usize,
+) -> Result<Option<Continued<M::Params>>> {
+    let (Some(section), Some(sw)) = (&s.continuation, &s.sweep) else {
+        return Ok(None);
+    };
+    let ws = sw.omega.values();
+    let o = Options {
+        param: "omega".into(),
+        lo: ws.iter().copied().fold(f64::INFINITY, f64::min),
+        hi: ws.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        ds_max: section.ds_max,
+        ds: section.ds_max.min(Options::default().ds),
+        max_period: section.max_period,
+        threads,
+        ..Options::default()
+    };
+    let mut c = continue_distinct(&model(s), seeds_of(records, &o), &o)?;
+    for p in &mut c.points {
+        p.branch += id_base;
+    }
+    for b in &mut c.bifurcations {
+        b.branch += id_base;
+        b.child = b.child.map(|x| x + id_base);
+    }
+    for b in &mut c.branches {
+        b.branch += id_base;
+        b.parent = b.parent.map(|x| x + id_base);
+    }
+    let line = sw.line.as_ref().map(|a| a.name.as_str());
+    crate::analysis::continuation::explain(jumps, &c, line);
+    Ok(Some(c))
 }

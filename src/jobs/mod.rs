@@ -116,6 +116,7 @@ pub fn write_sweep_part<M: Model>(
     part: &str,
     s: &Scenario<M>,
     r: &SweepResult<M::Params>,
+    orbits: Option<&crate::analysis::continuation::Continued<M::Params>>,
 ) -> Result<Vec<PathBuf>> {
     let meta = metadata(s);
     let line_name = s
@@ -135,7 +136,7 @@ pub fn write_sweep_part<M: Model>(
             dir,
             schema::jumps::TABLE,
             part,
-            &crate::io::schema::jumps::jumps_columns(&r.jumps, line_name),
+            &crate::io::schema::jumps::jumps_columns(&r.jumps, line_name, orbits.is_some()),
             &meta,
         )?,
         parquet::write_table(
@@ -148,6 +149,9 @@ pub fn write_sweep_part<M: Model>(
     ];
     if s.starts > 0 {
         files.push(write_starts(dir, part, &r.starts, "line", true, &meta)?);
+    }
+    if let Some(c) = orbits {
+        files.extend(continuation::write_parts(dir, part, &meta, c)?);
     }
     Ok(files)
 }

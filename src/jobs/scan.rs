@@ -295,7 +295,15 @@ fn write_sweep_wave<M: Model>(
                 .collect(),
             refine_cases: 0,
         };
-        let files = jobs::write_sweep_part(&sd.dir, &part(c), s, &piece)?;
+        let mut piece = piece;
+        let orbits = jobs::continuation::of_sweep(
+            s,
+            &piece.records,
+            &mut piece.jumps,
+            (c as u32) << 16,
+            o.threads,
+        )?;
+        let files = jobs::write_sweep_part(&sd.dir, &part(c), s, &piece, orbits.as_ref())?;
         sd.finish(c)?;
         piece.records.iter().for_each(|x| out.summary.add(x));
         out.summary.starts += piece.starts.len();

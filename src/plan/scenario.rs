@@ -69,6 +69,32 @@ pub struct Scenario<M: Model = Gear> {
     /// 0: none. Left out of the JSON when 0, so older fingerprints hold.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub starts: u32,
+    /// Continue the periodic orbits of every line's sweeps in ω in the
+    /// same run (a scan's `[continuation]` section); left out of the JSON
+    /// when off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub continuation: Option<Continuation>,
+}
+
+/// A scan's `[continuation]` section: the branches of every line's stable
+/// periodic cases, continued over the sweep's ω range.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Continuation {
+    /// Switch onto period-2n branches at period doublings up to this period
+    /// (0: no switching).
+    pub max_period: u32,
+    /// Largest pseudo-arclength step.
+    pub ds_max: f64,
+}
+
+impl Default for Continuation {
+    fn default() -> Self {
+        Continuation {
+            max_period: 8,
+            ds_max: 0.05,
+        }
+    }
 }
 
 fn is_zero(n: &u32) -> bool {
@@ -104,6 +130,7 @@ impl<M: Model> Scenario<M> {
             sweep: None,
             chunk_size: None,
             starts: 0,
+            continuation: None,
         }
     }
 

@@ -10,7 +10,10 @@ use crate::io::table::{Column, Values};
 pub const TABLE: &str = "jumps";
 
 /// Columns of the `jumps` table; `line_param` names the line parameter.
-pub fn jumps_columns(rows: &[JumpRow], line_param: &str) -> Vec<Column> {
+/// With `explained` (orbits continued in the run), also the bifurcation
+/// each jump falls off: `bifurcation_kind` (`fold`, `period_doubling`,
+/// empty where none was found) and `bifurcation_omega` (NaN there).
+pub fn jumps_columns(rows: &[JumpRow], line_param: &str, explained: bool) -> Vec<Column> {
     let mut c = vec![
         Column {
             name: "line".into(),
@@ -27,5 +30,13 @@ pub fn jumps_columns(rows: &[JumpRow], line_param: &str) -> Vec<Column> {
     ];
     c.extend(side_columns("before", rows, |r| r.before));
     c.extend(side_columns("after", rows, |r| r.after));
+    if explained {
+        c.push(strs("bifurcation_kind", rows, |r| {
+            r.bifurcation.map_or(String::new(), |b| b.0.to_string())
+        }));
+        c.push(f64s("bifurcation_omega", rows, |r| {
+            r.bifurcation.map_or(f64::NAN, |b| b.1)
+        }));
+    }
     c
 }
