@@ -446,3 +446,107 @@ fn a_branch_is_the_same_alone_or_beside_others() {
     assert!(!mine.is_empty());
     assert_eq!(alone.points, mine);
 }
+
+#[test]
+fn continue_prints_both_folds_and_writes_its_tables() {
+    let d = crate::common::fresh("continue");
+    let out = crate::common::stdout(&[
+        "continue",
+        "--preset",
+        "paper-light",
+        "--omega",
+        "0.6:1.0",
+        "--seed",
+        "0.65",
+        "--max-period",
+        "2",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    let folds: Vec<f64> = out
+        .lines()
+        .filter(|l| l.trim_start().starts_with("fold"))
+        .map(|l| {
+            l.split('=')
+                .nth(1)
+                .unwrap()
+                .split_whitespace()
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap()
+        })
+        .collect();
+    assert!(folds.iter().any(|w| (w - 0.8367).abs() < 2e-3), "{out}");
+    assert!(folds.iter().any(|w| (w - 0.7164).abs() < 2e-3), "{out}");
+    assert!(out.contains("period_doubling"), "{out}");
+    let b = gearscan::io::parquet::read_table(&d, "branches").unwrap();
+    let n = b[0].values.len();
+    assert!(n > 100, "{n} branch points");
+    let f = gearscan::io::parquet::read_table(&d, "bifurcations").unwrap();
+    let kinds = crate::common::strs(&f, "kind");
+    assert!(
+        kinds.iter().filter(|k| *k == "fold").count() >= 2,
+        "{kinds:?}"
+    );
+    // Bad input: one line, exit code 2, nothing written.
+    for args in [
+        &["continue", "--omega", "0.6:1.0"][..],
+        &["continue", "--omega", "1.0:0.6", "--seed", "0.8"][..],
+        &["continue", "--omega", "0.6:1.0", "--seed", "1.2"][..],
+        &[
+            "continue", "--omega", "0.6:1.0", "--seed", "0.8", "--param", "f_q",
+        ][..],
+    ] {
+        let o = crate::common::gearscan().args(args).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(e.trim().lines().count(), 1, "{args:?}: {e}");
+    }
+}
+
+#[test]
+fn a_scan_with_continuation_names_the_fold_of_each_jump() {
+    let d = crate::common::fresh("scan-continuation");
+    std::fs::create_dir_all(&d).unwrap();
+    let file = d.join("s.toml");
+    std::fs::write(
+        &file,
+        "params = \"paper-light\"\n[sweep]\nomega = \"0.6:1.0:41\"\n[continuation]\nmax_period = 2\n",
+    )
+    .unwrap();
+    let out = d.join("out");
+    crate::common::stdout(&[
+        "scan",
+        file.to_str().unwrap(),
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let j = gearscan::io::parquet::read_table(&out, "jumps").unwrap();
+    let (dir, before, kind, at) = (
+        crate::common::strs(&j, "direction"),
+        crate::common::strs(&j, "class_before"),
+        crate::common::strs(&j, "bifurcation_kind"),
+        crate::common::floats(&j, "bifurcation_omega"),
+    );
+    let jump = crate::common::floats(&j, "omega_jump");
+    let find = |d: &str, w: f64| {
+        (0..jump.len())
+            .find(|&i| dir[i] == d && (jump[i] - w).abs() < 5e-3)
+            .unwrap_or_else(|| panic!("a {d} jump near {w}: {jump:?}"))
+    };
+    for (d, w) in [("up", 0.8367), ("down", 0.7164)] {
+        let i = find(d, w);
+        assert_eq!(kind[i], "fold", "{d} jump at {}", jump[i]);
+        assert!((at[i] - w).abs() < 2e-3, "{d}: fold at {}", at[i]);
+    }
+    // Jumps from a chaotic state fall off no bifurcation of a branch.
+    for i in 0..jump.len() {
+        if before[i] != "periodic" {
+            assert_eq!(kind[i], "", "jump {i} at {}", jump[i]);
+            assert!(at[i].is_nan());
+        }
+    }
+    assert!(gearscan::io::parquet::read_table(&out, "branches").is_ok());
+}

@@ -47,8 +47,7 @@ impl fmt::Display for BifurcationKind {
     }
 }
 
-/// A Floquet multiplier μ = re + i·im.
-pub type Multiplier = (f64, f64);
+pub use crate::analysis::floquet::Multiplier;
 
 /// One converged periodic orbit on a branch.
 #[derive(Clone, Debug, PartialEq)]

@@ -8,7 +8,8 @@
 //! modulus √det M < 1: it can never cross the unit circle, and there is no
 //! Neimark–Sacker bifurcation to look for ([`Floquet::neimark_sacker_possible`]).
 
-use crate::analysis::continuation::Multiplier;
+/// A Floquet multiplier μ = re + i·im.
+pub type Multiplier = (f64, f64);
 
 /// A 2×2 matrix, rows first.
 pub type Mat2 = [[f64; 2]; 2];
