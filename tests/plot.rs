@@ -6,6 +6,13 @@ use std::fs::File;
 use std::io::BufReader;
 use std::path::Path;
 
+use gearscan::analysis::continuation::{Bifurcation, BifurcationKind, BranchPoint};
+use gearscan::engine::record::Regime;
+use gearscan::io::schema::bifurcations::write_bifurcations;
+use gearscan::io::schema::branches::write_branches;
+use gearscan::io::table::Metadata;
+use gearscan::models::gear::Params;
+
 use crate::common::{fresh, gearscan, stdout};
 
 /// Run gearscan with `args`, expecting exit code 2; returns stderr.
@@ -239,4 +246,242 @@ fn bad_directories_are_one_line_errors() {
     for d in [empty, other, broken] {
         let _ = std::fs::remove_dir_all(d);
     }
+}
+
+/// The gear model's metadata for synthetic tables of scenario `name`.
+fn gear_meta(name: &str) -> Metadata {
+    Metadata {
+        scenario_json: format!(r#"{{"name":"{name}","form":"relative","ste":"sine"}}"#),
+        harmonics: 1,
+        labels: vec![("form", "relative".into()), ("ste", "sine".into())],
+    }
+}
+
+/// An S-shaped branch of 81 points over t ∈ [−2, 2]: ω = 0.75 + 0.02 (t³ −
+/// 3t), x_rms = 2 − t/2 (upper part t < −1, middle −1 < t < 1, lower part
+/// t > 1), at load `f_p`; `stable(t)` says which points are stable.
+fn s_curve(f_p: f64, stable: impl Fn(f64) -> bool) -> Vec<BranchPoint<Params>> {
+    (0..81u32)
+        .map(|k| {
+            let t = -2.0 + 0.05 * f64::from(k);
+            let params = Params {
+                omega: 0.75 + 0.02 * (t * t * t - 3.0 * t),
+                f_p,
+                ..Params::paper()
+            };
+            let mu = if stable(t) { 0.5 } else { 1.5 };
+            BranchPoint {
+                branch: 0,
+                index: k,
+                arclength: t,
+                params,
+                period: 1,
+                stable: stable(t),
+                multipliers: [(mu, 0.0), (0.1, 0.0)],
+                det_residual: 1e-12,
+                newton_iterations: 3,
+                x_rms: 2.0 - 0.5 * t,
+                x_min: 0.5,
+                x_max: 3.0,
+                regime: Regime::NoImpact,
+                u0: (1.0, 0.0),
+            }
+        })
+        .collect()
+}
+
+/// A bifurcation of `kind` at (ω, f_p) with x_rms `x`.
+fn bif(kind: BifurcationKind, omega: f64, f_p: f64, x: f64) -> Bifurcation<Params> {
+    Bifurcation {
+        branch: 0,
+        kind,
+        params: Params {
+            omega,
+            f_p,
+            ..Params::paper()
+        },
+        period: 1,
+        x_rms: x,
+        x_min: 0.5,
+        x_max: 3.0,
+        multipliers: [(1.0, 0.0), (0.1, 0.0)],
+        u0: (1.0, 0.0),
+        arclength: 0.0,
+        edge: f64::NAN,
+        child: None,
+    }
+}
+
+/// The S-curve's two folds, at t = ∓1.
+fn folds(f_p: f64) -> Vec<Bifurcation<Params>> {
+    vec![
+        bif(BifurcationKind::Fold, 0.79, f_p, 2.5),
+        bif(BifurcationKind::Fold, 0.71, f_p, 1.5),
+    ]
+}
+
+/// Pixels of exactly colour `c` in `path`.
+fn count(path: &Path, c: [u8; 3]) -> usize {
+    decode(path).2.iter().filter(|p| **p == c).count()
+}
+
+#[test]
+fn branches_are_drawn_solid_where_stable_and_dashed_where_not() {
+    use gearscan::plot::{Options, plot};
+    const BRANCH: [u8; 3] = [20, 20, 20];
+    const FOLD: [u8; 3] = [255, 127, 14];
+    let size = (640, 420);
+    // Stability: the S-curve's middle unstable, all stable, all unstable;
+    // the last without its bifurcations table.
+    let cases: [(&str, fn(f64) -> bool, bool); 4] = [
+        ("mixed", |t| t.abs() > 1.001, true),
+        ("stable", |_| true, true),
+        ("unstable", |_| false, true),
+        ("no-bifurcations", |t| t.abs() > 1.001, false),
+    ];
+    let mut pixels = Vec::new();
+    for (name, stable, with_bifs) in cases {
+        let dir = fresh(&format!("branches-{name}"));
+        let m = gear_meta("s-curve");
+        write_branches(&dir, "part-00000", &s_curve(0.1, stable), &m, "omega").unwrap();
+        if with_bifs {
+            write_bifurcations(&dir, "part-00000", &folds(0.1), &m, "omega").unwrap();
+        }
+        let o = Options {
+            out: None,
+            width: size.0,
+            height: size.1,
+        };
+        let done = plot(&dir, &o).unwrap();
+        assert_eq!(done.figures.len(), 1, "{name}: {:?}", done.figures);
+        let fig = &done.figures[0];
+        assert_eq!(fig.path, dir.join("plots/branches.png"));
+        if with_bifs {
+            check_figures(&dir.join("plots"), &["branches.png"], size);
+        } else {
+            // One black curve, nothing coloured: a valid PNG, not blank.
+            let (w, h, px) = decode(&fig.path);
+            assert_eq!((w, h), size);
+            let drawn = px.iter().filter(|p| **p != [255, 255, 255]).count();
+            assert!(drawn > px.len() / 50, "{name}: {drawn} pixels drawn");
+        }
+        let points = match name {
+            "stable" => "81 stable, 0 unstable points",
+            "unstable" => "0 stable, 81 unstable points",
+            _ => "40 stable, 41 unstable points",
+        };
+        assert!(fig.what.contains(points), "{name}: {}", fig.what);
+        assert_eq!(fig.what.contains("2 fold"), with_bifs, "{}", fig.what);
+        let png = dir.join("plots/branches.png");
+        pixels.push((count(&png, BRANCH), count(&png, FOLD)));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    let [mixed, stable, unstable, bare] = [pixels[0], pixels[1], pixels[2], pixels[3]];
+    eprintln!("PIXELS {pixels:?}");
+    // Dashes leave gaps: the more of the curve unstable, the fewer pixels
+    // of its colour; but the unstable parts are drawn.
+    assert!(
+        stable.0 > mixed.0 && mixed.0 > unstable.0,
+        "branch pixels: stable {stable:?}, mixed {mixed:?}, unstable {unstable:?}"
+    );
+    let ratio = unstable.0 as f64 / stable.0 as f64;
+    assert!((0.3..0.8).contains(&ratio), "dashed / solid {ratio}");
+    // The folds are marked (and in the legend), nothing orange without them.
+    assert_eq!(bare.1, 0, "fold colour without bifurcations");
+    assert!(mixed.1 > 80, "fold markers: {} pixels", mixed.1);
+    assert!(
+        bare.0 >= mixed.0,
+        "the markers cover the curve, never add to it"
+    );
+}
+
+#[test]
+fn branches_over_a_scan_and_bifurcations_on_its_maps() {
+    let dir = fresh("branch-scan");
+    let d = dir.to_str().unwrap();
+    let mut args = vec![
+        "sweep",
+        "--preset",
+        "paper-light",
+        "--omega",
+        "0.7:0.9:6",
+        "--line",
+        "f_p",
+        "--values",
+        "0.161:0.181:2",
+        "--refine",
+        "off",
+        "--quiet",
+        "--out",
+        d,
+    ];
+    args.extend(QUICK);
+    stdout(&args);
+    let size = ("500", "360");
+    let before = fresh("branch-scan-before");
+    let b = before.to_str().unwrap();
+    stdout(&["plot", d, "--width", size.0, "--height", size.1, "--out", b]);
+    // One continued branch on the first line, the two lines' folds and a
+    // period doubling between them.
+    let m = gear_meta("paper-light");
+    write_branches(
+        &dir,
+        "part-00000",
+        &s_curve(0.161, |t| t.abs() > 1.001),
+        &m,
+        "omega",
+    )
+    .unwrap();
+    let mut bifs = folds(0.161);
+    bifs.extend(folds(0.181));
+    bifs.push(bif(BifurcationKind::PeriodDoubling, 0.8, 0.171, 1.0));
+    bifs.push(bif(BifurcationKind::Grazing, 0.78, 0.171, 1.0));
+    write_bifurcations(&dir, "part-00000", &bifs, &m, "omega").unwrap();
+    let text = stdout(&["plot", d, "--width", size.0, "--height", size.1]);
+    assert!(text.contains("branches.png"), "{text}");
+    let files = [
+        "response-line-00.png",
+        "response-line-01.png",
+        "map-regime.png",
+        "map-class.png",
+        "map-period.png",
+        "map-lyap_1.png",
+        "bifurcation-line-00.png",
+        "bifurcation-line-01.png",
+        "branches.png",
+    ];
+    check_figures(&dir.join("plots"), &files, (500, 360));
+    let o = gearscan::plot::Options {
+        out: Some(fresh("branch-scan-again")),
+        width: 500,
+        height: 360,
+    };
+    let done = gearscan::plot::plot(&dir, &o).unwrap();
+    let what = |f: &str| {
+        done.figures
+            .iter()
+            .find(|g| g.path.ends_with(f))
+            .map(|g| g.what.clone())
+            .unwrap_or_default()
+    };
+    assert!(
+        what("branches.png").contains("over the sweeps"),
+        "{}",
+        what("branches.png")
+    );
+    // Folds and the period doubling on the maps; the grazing is not.
+    assert!(
+        what("map-class.png").contains("5 bifurcations"),
+        "{}",
+        what("map-class.png")
+    );
+    // λ₁'s blue–white–red map has no orange of its own: only the markers'.
+    let lyap = |p: &Path| count(&p.join("map-lyap_1.png"), [255, 127, 14]);
+    assert_eq!(lyap(&before), 0);
+    assert!(
+        lyap(&dir.join("plots")) > 60,
+        "{}",
+        lyap(&dir.join("plots"))
+    );
+    eprintln!("LYAP {} {}", lyap(&dir.join("plots")), dir.display());
 }

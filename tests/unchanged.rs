@@ -67,6 +67,7 @@ fn kind(v: &Values) -> &'static str {
         Values::I64(_) => "i64",
         Values::F64(_) => "f64",
         Values::Str(_) => "text",
+        Values::Bool(_) => "bool",
     }
 }
 
@@ -88,6 +89,7 @@ fn first_difference(a: &Values, b: &Values) -> Option<(usize, String, String)> {
         (Values::U64(a), Values::U64(b)) => first(a, b, |x, y| x == y),
         (Values::I64(a), Values::I64(b)) => first(a, b, |x, y| x == y),
         (Values::Str(a), Values::Str(b)) => first(a, b, |x, y| x == y),
+        (Values::Bool(a), Values::Bool(b)) => first(a, b, |x, y| x == y),
         (Values::F64(a), Values::F64(b)) => {
             first(a, b, |x, y| x.to_bits() == y.to_bits()).map(|(k, x, y)| {
                 (

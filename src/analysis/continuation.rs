@@ -13,7 +13,9 @@
 use std::fmt;
 
 use crate::analysis::floquet::{Mat2, apply, doubling_direction, monodromy};
-use crate::analysis::shooting::{Linearization, OrbitStats, SegmentEnd, Shooter, orbit_stats};
+use crate::analysis::shooting::{
+    Linearization, OrbitStats, SegmentEnd, Shooter, orbit_stats, parameter_column,
+};
 use crate::engine::record::Regime;
 use crate::error::Result;
 use crate::models::{Model, Named};
@@ -320,6 +322,9 @@ struct Newton {
     iters: u32,
     /// The last step's relative size.
     last: f64,
+    /// ∂P/∂λ from the first iteration, kept for the later ones (a chord
+    /// in the parameter column: half the segments per iteration).
+    dp: Option<Vec<(f64, f64)>>,
 }
 
 /// One direction of one branch.
@@ -417,6 +422,7 @@ impl<P: Named> Run<P> {
             ct: e,
             iters: 0,
             last: f64::INFINITY,
+            dp: None,
         });
         self
     }
@@ -434,6 +440,7 @@ impl<P: Named> Run<P> {
             r,
             iters: 0,
             last: f64::INFINITY,
+            dp: None,
         });
     }
 
@@ -441,36 +448,36 @@ impl<P: Named> Run<P> {
         self.points.last().expect("a stepping run has a point")
     }
 
-    /// The segments the current Newton iterate needs: every u_k at λ, then
-    /// at λ + h.
+    /// The segments the current Newton iterate needs: every u_k at λ, and
+    /// on the first iteration at λ + h too (for ∂P/∂λ).
     fn requests<M: Model<Params = P>>(&self, sh: &Shooter<M>) -> Result<Vec<(P, (f64, f64))>> {
         let nw = self
             .newton
             .as_ref()
             .expect("an active run has a Newton iterate");
         let l = nw.z[nw.z.len() - 1];
-        let h = fd_step(l);
-        let (p, q) = (sh.at(&self.base, l)?, sh.at(&self.base, l + h)?);
+        let p = sh.at(&self.base, l)?;
         let us = (0..self.n).map(|k| (nw.z[2 * k], nw.z[2 * k + 1]));
-        Ok(us
-            .clone()
-            .map(|u| (p.clone(), u))
-            .chain(us.map(|u| (q.clone(), u)))
-            .collect())
+        let mut r: Vec<_> = us.clone().map(|u| (p.clone(), u)).collect();
+        if nw.dp.is_none() {
+            let q = sh.at(&self.base, l + fd_step(l))?;
+            r.extend(us.map(|u| (q.clone(), u)));
+        }
+        Ok(r)
     }
 
     /// Take the segments of the current iterate; returns what to start.
     fn feed(&mut self, segs: &[SegmentEnd], o: &Options) -> Vec<Spawn<P>> {
         let nw = self.newton.as_mut().expect("fed runs have an iterate");
         nw.iters += 1;
-        let (base, shifted) = segs.split_at(self.n);
-        let l = nw.z[nw.z.len() - 1];
-        let lin = Linearization {
-            base,
-            shifted,
-            h: fd_step(l),
-        };
         let ok = segs.iter().all(|s| s.ok);
+        let base = &segs[..self.n];
+        if segs.len() == 2 * self.n {
+            let l = nw.z[nw.z.len() - 1];
+            nw.dp = Some(parameter_column(base, &segs[self.n..], fd_step(l)));
+        }
+        let dp = nw.dp.as_ref().expect("set on the first iteration");
+        let lin = Linearization { base, dp };
         let step = if ok {
             lin.step(&nw.z, &nw.c, nw.r)
         } else {
@@ -634,6 +641,7 @@ impl<P: Named> Run<P> {
                         ct: weighted(&prev.t, self.n),
                         iters: 0,
                         last: f64::INFINITY,
+                        dp: None,
                     });
                     return Vec::new();
                 }

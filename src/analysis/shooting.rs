@@ -157,11 +157,19 @@ pub fn orbit_stats(segs: &[SegmentEnd]) -> OrbitStats {
 }
 
 /// The linear part of one Newton step at z = (u₀, …, u_{n−1}, λ): the
-/// segments from every u_k at λ (`base`) and at λ + `h` (`shifted`).
+/// segments from every u_k at λ (`base`) and ∂P/∂λ at each u_k (`dp`).
 pub struct Linearization<'s> {
     pub base: &'s [SegmentEnd],
-    pub shifted: &'s [SegmentEnd],
-    pub h: f64,
+    pub dp: &'s [(f64, f64)],
+}
+
+/// ∂P/∂λ at each segment's start by a forward difference: the segments
+/// at λ (`base`) and at λ + `h` (`shifted`).
+pub fn parameter_column(base: &[SegmentEnd], shifted: &[SegmentEnd], h: f64) -> Vec<(f64, f64)> {
+    base.iter()
+        .zip(shifted)
+        .map(|(s, t)| ((t.end.0 - s.end.0) / h, (t.end.1 - s.end.1) / h))
+        .collect()
 }
 
 impl Linearization<'_> {
@@ -187,7 +195,7 @@ impl Linearization<'_> {
         let n = self.base.len();
         let m = self.size();
         let mut a = Mat::<f64>::zeros(m, m);
-        for (k, (s, t)) in self.base.iter().zip(self.shifted).enumerate() {
+        for (k, (s, d)) in self.base.iter().zip(self.dp).enumerate() {
             let next = (k + 1) % n;
             for r in 0..2 {
                 for col in 0..2 {
@@ -195,8 +203,8 @@ impl Linearization<'_> {
                 }
                 a[(2 * k + r, 2 * next + r)] -= 1.0;
             }
-            a[(2 * k, m - 1)] = (t.end.0 - s.end.0) / self.h;
-            a[(2 * k + 1, m - 1)] = (t.end.1 - s.end.1) / self.h;
+            a[(2 * k, m - 1)] = d.0;
+            a[(2 * k + 1, m - 1)] = d.1;
         }
         for (j, v) in c.iter().enumerate() {
             a[(m - 1, j)] = *v;
@@ -256,10 +264,10 @@ mod tests {
             let us: Vec<(f64, f64)> = (0..n).map(|k| (z[2 * k], z[2 * k + 1])).collect();
             let base: Vec<_> = us.iter().map(|&u| seg(u, 0.7)).collect();
             let shifted: Vec<_> = us.iter().map(|&u| seg(u, 0.7 + 1e-3)).collect();
+            let dp = parameter_column(&base, &shifted, 1e-3);
             let lin = Linearization {
                 base: &base,
-                shifted: &shifted,
-                h: 1e-3,
+                dp: &dp,
             };
             let mut c = vec![0.0; 2 * n + 1];
             c[2 * n] = 1.0;

@@ -90,7 +90,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
                 }
                 let c = jobs::continuation::run(s, &seeds, &o)?;
                 let files = match &a.out {
-                    Some(out) => jobs::continuation::write(out, s, &c)?,
+                    Some(out) => jobs::continuation::write(out, s, &o.param, &c)?,
                     None => Vec::new(),
                 };
                 report::continued(&c, &o.param, start.elapsed(), &files, a.json)

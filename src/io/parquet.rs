@@ -26,7 +26,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use arrow_array::{
-    ArrayRef, Float64Array, Int64Array, RecordBatch, StringArray, UInt32Array, UInt64Array,
+    ArrayRef, BooleanArray, Float64Array, Int64Array, RecordBatch, StringArray, UInt32Array,
+    UInt64Array,
 };
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::ArrowWriter;
@@ -51,6 +52,20 @@ pub fn write_table(
     columns: &[Column],
     meta: &Metadata,
 ) -> Result<PathBuf> {
+    write_table_with(dir, table, part, columns, meta, &[])
+}
+
+/// [`write_table`] with `extra` key-value pairs in the footer after those
+/// of `meta` (such as the `branches` table's `gearscan.parameter`). Errors,
+/// besides those of [`write_table`], if a key appears twice.
+pub fn write_table_with(
+    dir: &Path,
+    table: &str,
+    part: &str,
+    columns: &[Column],
+    meta: &Metadata,
+    extra: &[(&str, String)],
+) -> Result<PathBuf> {
     let folder = dir.join(table);
     let path = folder.join(format!("{part}.parquet"));
     let fail = |why: String| Error::Write {
@@ -64,10 +79,21 @@ pub fn write_table(
             return Err(fail(format!("`{name}` is not a plain file name")));
         }
     }
+    let mut kv: Vec<(String, String)> = meta
+        .key_values()
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
+    for (k, v) in extra {
+        if kv.iter().any(|(key, _)| key == k) {
+            return Err(fail(format!("metadata key `{k}` appears twice")));
+        }
+        kv.push((k.to_string(), v.clone()));
+    }
     let batch = record_batch(columns).map_err(fail)?;
     fs::create_dir_all(&folder).map_err(|e| fail(e.to_string()))?;
     let tmp = folder.join(format!(".{part}.parquet.tmp"));
-    let written = write_file(&tmp, batch, meta)
+    let written = write_file(&tmp, batch, kv)
         .and_then(|()| fs::rename(&tmp, &path).map_err(|e| e.to_string()));
     if let Err(why) = written {
         let _ = fs::remove_file(&tmp);
@@ -85,6 +111,7 @@ fn to_arrow(values: &Values) -> (DataType, ArrayRef) {
         Values::I64(v) => (DataType::Int64, Arc::new(Int64Array::from(v.clone()))),
         Values::F64(v) => (DataType::Float64, Arc::new(Float64Array::from(v.clone()))),
         Values::Str(v) => (DataType::Utf8, Arc::new(StringArray::from_iter_values(v))),
+        Values::Bool(v) => (DataType::Boolean, Arc::new(BooleanArray::from(v.clone()))),
     }
 }
 
@@ -113,13 +140,14 @@ fn record_batch(columns: &[Column]) -> std::result::Result<RecordBatch, String> 
     RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays).map_err(|e| e.to_string())
 }
 
-/// Write `batch` to a new file at `path` and sync it to disk.
-fn write_file(path: &Path, batch: RecordBatch, meta: &Metadata) -> std::result::Result<(), String> {
-    let kv = meta
-        .key_values()
-        .into_iter()
-        .map(|(k, v)| KeyValue::new(k.to_string(), v))
-        .collect();
+/// Write `batch` to a new file at `path`, `kv` in its footer, and sync it
+/// to disk.
+fn write_file(
+    path: &Path,
+    batch: RecordBatch,
+    kv: Vec<(String, String)>,
+) -> std::result::Result<(), String> {
+    let kv = kv.into_iter().map(|(k, v)| KeyValue::new(k, v)).collect();
     let props = WriterProperties::builder()
         .set_compression(Compression::ZSTD(ZstdLevel::default()))
         .set_key_value_metadata(Some(kv))
@@ -218,10 +246,10 @@ pub fn table_files(dir: &Path, table: &str) -> Result<Vec<PathBuf>> {
 /// order) into one table of the crate's own column types: the rows of the
 /// files one after the other, the columns in the first file's order.
 ///
-/// UInt32, UInt64, Float64 and Utf8 columns come back as the [`Values`]
-/// variants the writers use; signed integer and Float32 columns (written by
-/// other tools) as `F64`. A null reads as NaN, 0 or "" (gearscan writes
-/// none). Returns [`Error::Parse`], naming the file, for a table with no
+/// UInt32, UInt64, Float64, Utf8 and Boolean columns come back as the
+/// [`Values`] variants the writers use; Int64 and Int32 columns as `I64`,
+/// Float32 columns (written by other tools) as `F64`. A null reads as NaN,
+/// 0, "" or false (gearscan writes none). Returns [`Error::Parse`], naming the file, for a table with no
 /// files, a file that is not Parquet, an unsupported column type, or files
 /// whose columns differ.
 pub fn read_table(dir: &Path, table: &str) -> Result<Vec<Column>> {
@@ -300,6 +328,7 @@ fn empty_values(t: &DataType) -> std::result::Result<Values, String> {
         DataType::Utf8 | DataType::LargeUtf8 => Values::Str(Vec::new()),
         DataType::Int64 | DataType::Int32 => Values::I64(Vec::new()),
         DataType::Float64 | DataType::Float32 => Values::F64(Vec::new()),
+        DataType::Boolean => Values::Bool(Vec::new()),
         t => return Err(format!("unsupported type {t}")),
     })
 }
@@ -388,6 +417,10 @@ fn values_of(a: &dyn arrow_array::Array) -> std::result::Result<Values, String> 
                     .collect(),
             )
         }
+        DataType::Boolean => {
+            let p = a.as_boolean();
+            Values::Bool((0..n).map(|i| valid(i) && p.value(i)).collect())
+        }
         DataType::LargeUtf8 => {
             let p = a.as_string::<i64>();
             Values::Str(
@@ -414,6 +447,7 @@ fn append(to: &mut Values, more: Values) -> std::result::Result<(), String> {
         (Values::I64(a), Values::I64(b)) => a.extend(b),
         (Values::F64(a), Values::F64(b)) => a.extend(b),
         (Values::Str(a), Values::Str(b)) => a.extend(b),
+        (Values::Bool(a), Values::Bool(b)) => a.extend(b),
         _ => return Err("its type differs between files".into()),
     }
     Ok(())

@@ -382,3 +382,235 @@ fn sample_tables() {
         write_strobe(&out, part, rs, &m).unwrap();
     }
 }
+
+/// A branch point whose numbers are all derived from `i`.
+fn branch_point(i: u32) -> crate::analysis::continuation::BranchPoint<Params> {
+    let f = f64::from(i);
+    let mut params = Params {
+        omega: 0.7 + 0.01 * f,
+        ..Params::paper()
+    };
+    params.set("k_a2", 0.125 * f).unwrap();
+    crate::analysis::continuation::BranchPoint {
+        branch: i / 2,
+        index: i % 2,
+        arclength: 0.5 * f - 1.0,
+        params,
+        period: 1 + i,
+        stable: i % 3 != 1,
+        multipliers: [(0.9 - 0.1 * f, 0.25 * f), (-0.5, -0.25 * f)],
+        det_residual: 1e-10 * f,
+        newton_iterations: 3 + i,
+        x_rms: 1.5 + f,
+        x_min: -1.0 - f,
+        x_max: 2.0 + f,
+        regime: [Regime::NoImpact, Regime::SingleSided, Regime::DoubleSided][i as usize % 3],
+        u0: (0.25 * f, -0.5 * f),
+    }
+}
+
+/// A bifurcation whose numbers are all derived from `i`.
+fn bifurcation(i: u32) -> crate::analysis::continuation::Bifurcation<Params> {
+    use crate::analysis::continuation::{Bifurcation, BifurcationKind};
+    let f = f64::from(i);
+    let kind = [
+        BifurcationKind::Fold,
+        BifurcationKind::PeriodDoubling,
+        BifurcationKind::Grazing,
+    ][i as usize % 3];
+    Bifurcation {
+        branch: 5 + i,
+        kind,
+        params: Params {
+            omega: 0.8 - 0.01 * f,
+            f_p: 0.1 + 0.01 * f,
+            ..Params::paper()
+        },
+        period: 1 << i,
+        x_rms: 3.0 + f,
+        x_min: -2.0 - f,
+        x_max: 4.0 + f,
+        multipliers: [(1.0, 0.0), (-1.0 + 0.5 * f, 0.125 * f)],
+        u0: (-f, 2.0 * f),
+        arclength: -0.75 * f,
+        edge: if kind == BifurcationKind::Grazing {
+            -1.0
+        } else {
+            f64::NAN
+        },
+        child: (kind == BifurcationKind::PeriodDoubling).then_some(9),
+    }
+}
+
+/// The metadata value of `key` in the first file of `table`.
+fn footer(dir: &Path, table: &str, key: &str) -> Option<String> {
+    read_metadata(dir, table)
+        .unwrap()
+        .into_iter()
+        .find(|(k, _)| k == key)
+        .map(|(_, v)| v)
+}
+
+#[test]
+fn branches_round_trip() {
+    use crate::io::schema::branches::{PARAMETER_KEY, branches_columns, write_branches};
+    let dir = TempDir::new();
+    let rows: Vec<_> = (0..4).map(branch_point).collect();
+    let m = meta(2);
+    let path = write_branches(&dir.0, "part-00000", &rows, &m, "omega").unwrap();
+    assert_eq!(path, dir.0.join("branches").join("part-00000.parquet"));
+    let (b, _) = read(&path);
+    let head = ["branch", "index", "arclength", "form", "ste"].map(String::from);
+    let tail = "period stable mu1_re mu1_im mu2_re mu2_im det_residual newton_iterations \
+                x_rms x_min x_max regime x0 v0";
+    let want: Vec<String> = (head.into_iter())
+        .chain(Params::names(2))
+        .chain(tail.split_whitespace().map(String::from))
+        .collect();
+    assert_eq!(names(&b), want);
+    for f in b.schema().fields() {
+        let want = match f.name().as_str() {
+            "branch" | "index" | "period" | "newton_iterations" => DataType::UInt32,
+            "stable" => DataType::Boolean,
+            "form" | "ste" | "regime" => DataType::Utf8,
+            _ => DataType::Float64,
+        };
+        assert_eq!(f.data_type(), &want, "{}", f.name());
+    }
+
+    // Read back through the crate's reader: the columns as written.
+    let back = read_table(&dir.0, "branches").unwrap();
+    assert_eq!(back, branches_columns(&rows, &m).unwrap());
+    let col = |name: &str| &back.iter().find(|c| c.name == name).unwrap().values;
+    assert_eq!(col("stable"), &Values::Bool(vec![true, false, true, true]));
+    assert_eq!(col("branch"), &Values::U32(vec![0, 0, 1, 1]));
+    assert_eq!(col("index"), &Values::U32(vec![0, 1, 0, 1]));
+    assert_eq!(col("newton_iterations"), &Values::U32(vec![3, 4, 5, 6]));
+    assert_eq!(col("mu1_im"), &Values::F64(vec![0.0, 0.25, 0.5, 0.75]));
+    assert_eq!(col("mu2_re"), &Values::F64(vec![-0.5; 4]));
+    assert_eq!(col("k_a2"), &Values::F64(vec![0.0, 0.125, 0.25, 0.375]));
+    assert_eq!(col("v0"), &Values::F64(vec![0.0, -0.5, -1.0, -1.5]));
+    assert_eq!(
+        col("regime"),
+        &Values::Str(
+            ["no_impact", "single_sided", "double_sided", "no_impact"]
+                .map(String::from)
+                .to_vec()
+        )
+    );
+    assert_eq!(col("form"), &Values::Str(vec!["absolute".into(); 4]));
+    assert_eq!(
+        footer(&dir.0, "branches", PARAMETER_KEY).as_deref(),
+        Some("omega")
+    );
+    assert_eq!(
+        footer(&dir.0, "branches", "gearscan.scenario"),
+        Some(m.scenario_json.clone())
+    );
+
+    // A second file appends its rows, flags included.
+    write_branches(&dir.0, "part-00001", &rows[..1], &m, "omega").unwrap();
+    let both = read_table(&dir.0, "branches").unwrap();
+    let stable = &both.iter().find(|c| c.name == "stable").unwrap().values;
+    assert_eq!(stable, &Values::Bool(vec![true, false, true, true, true]));
+
+    // Harmonic 2 would be dropped by a table with one harmonic.
+    let e = branches_columns(&rows, &meta(1)).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("point 0 of branch 0 has 2 harmonics"),
+        "{e}"
+    );
+}
+
+#[test]
+fn bifurcations_round_trip() {
+    use crate::io::schema::bifurcations::{bifurcations_columns, write_bifurcations};
+    use crate::io::schema::branches::PARAMETER_KEY;
+    let dir = TempDir::new();
+    let rows: Vec<_> = (0..3).map(bifurcation).collect();
+    let m = meta(1);
+    let path = write_bifurcations(&dir.0, "part-00000", &rows, &m, "f_p").unwrap();
+    let (b, _) = read(&path);
+    let tail = "period x_rms x_min x_max mu1_re mu1_im mu2_re mu2_im x0 v0 arclength edge child";
+    let want: Vec<String> = (["branch", "kind", "form", "ste"]
+        .map(String::from)
+        .into_iter())
+    .chain(Params::names(1))
+    .chain(tail.split_whitespace().map(String::from))
+    .collect();
+    assert_eq!(names(&b), want);
+    for f in b.schema().fields() {
+        let want = match f.name().as_str() {
+            "branch" | "period" => DataType::UInt32,
+            "child" => DataType::Int64,
+            "kind" | "form" | "ste" => DataType::Utf8,
+            _ => DataType::Float64,
+        };
+        assert_eq!(f.data_type(), &want, "{}", f.name());
+    }
+    let back = read_table(&dir.0, "bifurcations").unwrap();
+    let col = |name: &str| &back.iter().find(|c| c.name == name).unwrap().values;
+    assert_eq!(
+        col("kind"),
+        &Values::Str(
+            ["fold", "period_doubling", "grazing"]
+                .map(String::from)
+                .to_vec()
+        )
+    );
+    assert_eq!(col("child"), &Values::I64(vec![-1, 9, -1]));
+    assert_eq!(col("period"), &Values::U32(vec![1, 2, 4]));
+    assert_eq!(col("branch"), &Values::U32(vec![5, 6, 7]));
+    assert_eq!(col("f_p"), &Values::F64(vec![0.1, 0.1 + 0.01, 0.1 + 0.02]));
+    assert_eq!(col("mu2_im"), &Values::F64(vec![0.0, 0.125, 0.25]));
+    let Values::F64(edge) = col("edge") else {
+        panic!("edge is f64")
+    };
+    assert!(
+        edge[0].is_nan() && edge[1].is_nan() && edge[2] == -1.0,
+        "{edge:?}"
+    );
+    // Equal up to the NaNs of `edge`, which compare unequal.
+    let written = bifurcations_columns(&rows, &m).unwrap();
+    assert_eq!(written.len(), back.len());
+    for (w, r) in written.iter().zip(&back) {
+        assert_eq!(w.name, r.name);
+        if w.name != "edge" {
+            assert_eq!(w.values, r.values, "{}", w.name);
+        }
+    }
+    assert_eq!(
+        footer(&dir.0, "bifurcations", PARAMETER_KEY).as_deref(),
+        Some("f_p")
+    );
+    // An empty table keeps its columns.
+    let empty = TempDir::new();
+    write_bifurcations::<Params>(&empty.0, "p", &[], &m, "omega").unwrap();
+    let cols = read_table(&empty.0, "bifurcations").unwrap();
+    assert_eq!(cols.len(), want.len());
+    assert!(cols.iter().all(|c| c.values.is_empty()));
+}
+
+#[test]
+fn extra_footer_keys_are_written_once() {
+    let dir = TempDir::new();
+    let x = [Column {
+        name: "x".into(),
+        values: Values::Bool(vec![false, true]),
+    }];
+    write_table_with(&dir.0, "t", "p", &x, &meta(1), &[("k", "v".into())]).unwrap();
+    assert_eq!(footer(&dir.0, "t", "k").as_deref(), Some("v"));
+    assert_eq!(read_table(&dir.0, "t").unwrap(), x);
+    let e = write_table_with(
+        &dir.0,
+        "t",
+        "q",
+        &x,
+        &meta(1),
+        &[("gearscan.version", "0".into())],
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("appears twice"), "{e}");
+    assert!(!dir.0.join("t/q.parquet").exists());
+}

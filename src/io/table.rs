@@ -43,6 +43,8 @@ pub enum Values {
     I64(Vec<i64>),
     F64(Vec<f64>),
     Str(Vec<String>),
+    /// Flags, such as a branch point's stability.
+    Bool(Vec<bool>),
 }
 
 impl Values {
@@ -54,6 +56,7 @@ impl Values {
             Values::I64(v) => v.len(),
             Values::F64(v) => v.len(),
             Values::Str(v) => v.len(),
+            Values::Bool(v) => v.len(),
         }
     }
 

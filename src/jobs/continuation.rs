@@ -10,10 +10,10 @@ use crate::analysis::continuation::{Continued, Options, Seed, continue_branches}
 use crate::engine::batch::{self, Chain};
 use crate::engine::record::{CaseRecord, Class, Status};
 use crate::error::{Error, Result};
-use crate::io::parquet::{prepare_output_dir, read_table, write_table};
+use crate::io::parquet::{prepare_output_dir, read_table};
 #[cfg(any())]
 use crate::io::schema::{bifurcations, branches};
-use crate::io::schema::{cases, strobe};
+use crate::io::schema::{bifurcations, branches, cases, strobe};
 use crate::io::table::{Column, Metadata, Values};
 use crate::jobs::{metadata, model};
 use crate::models::{Model, Named};
@@ -76,15 +76,17 @@ pub fn run<M: Model>(
     continue_distinct(&model(s), seeds.to_vec(), o)
 }
 
-/// Write `c` as `DIR/branches/branches.parquet` and
-/// `DIR/bifurcations/bifurcations.parquet`; `dir` must be new or empty.
+/// Write `c` as `DIR/branches/part-00000.parquet` and
+/// `DIR/bifurcations/part-00000.parquet`, the continuation parameter
+/// `param` named in their footers; `dir` must be new or empty.
 pub fn write<M: Model>(
     dir: &Path,
     s: &Scenario<M>,
+    param: &str,
     c: &Continued<M::Params>,
 ) -> Result<Vec<PathBuf>> {
     prepare_output_dir(dir)?;
-    write_parts(dir, "part-00000", &metadata(s), c)
+    write_parts(dir, "part-00000", &metadata(s), param, c)
 }
 
 /// Write `c` as part `part` of the `branches` and `bifurcations` tables.
@@ -92,10 +94,13 @@ pub fn write_parts<P: Named>(
     dir: &Path,
     part: &str,
     meta: &Metadata,
+    param: &str,
     c: &Continued<P>,
 ) -> Result<Vec<PathBuf>> {
-    let _ = (dir, part, meta, c, write_table);
-    Ok(Vec::new())
+    Ok(vec![
+        branches::write_branches(dir, part, &c.points, meta, param)?,
+        bifurcations::write_bifurcations(dir, part, &c.bifurcations, meta, param)?,
+    ])
 }
 
 /// One seed per stable periodic case of `records` whose continuation

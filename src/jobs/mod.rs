@@ -151,7 +151,7 @@ pub fn write_sweep_part<M: Model>(
         files.push(write_starts(dir, part, &r.starts, "line", true, &meta)?);
     }
     if let Some(c) = orbits {
-        files.extend(continuation::write_parts(dir, part, &meta, c)?);
+        files.extend(continuation::write_parts(dir, part, &meta, "omega", c)?);
     }
     Ok(files)
 }

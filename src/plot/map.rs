@@ -1,9 +1,13 @@
 //! 2-D maps over ω × the line parameter: regime, class, period (categories)
 //! and the largest Lyapunov exponent λ₁ (a diverging colour scale), one
-//! cell per case of the up-sweeps (the down-sweeps when there are none).
+//! cell per case of the up-sweeps (the down-sweeps when there are none);
+//! with a `bifurcations` table, its folds and period doublings marked at
+//! their (ω, line parameter), the curves where coexistence windows open
+//! and close.
 
 use plotters::prelude::*;
 
+use super::branches::{self, Kind};
 use super::draw::{self, Entry, FAMILY, Fonts};
 use super::sweep::{Case, Dir, Sweep};
 use super::{Figs, Results, num};
@@ -107,6 +111,23 @@ pub fn figures(r: &Results, s: &Sweep, figs: &mut Figs) -> Result<()> {
     let ylabel = param_label(param);
     let ex = draw::edges(&xs);
     let ey = draw::edges(&ys);
+    let inside = |x: f64, lo: f64, hi: f64| x >= lo.min(hi) && x <= lo.max(hi);
+    let bifs: Vec<(Kind, f64, f64)> =
+        branches::bifurcation_points(r, "omega", param, &[Kind::Fold, Kind::PeriodDoubling])?
+            .into_iter()
+            .filter(|b| {
+                inside(b.1, ex[0], ex[ex.len() - 1]) && inside(b.2, ey[0], ey[ey.len() - 1])
+            })
+            .collect();
+    let marked: Vec<Kind> = [Kind::Fold, Kind::PeriodDoubling]
+        .into_iter()
+        .filter(|k| bifs.iter().any(|b| b.0 == *k))
+        .collect();
+    let marks = if bifs.is_empty() {
+        String::new()
+    } else {
+        format!(", {} bifurcations of the branches", bifs.len())
+    };
     for (name, what, of) in &maps {
         let cells: Vec<(usize, usize, Cell)> = cases
             .iter()
@@ -133,12 +154,22 @@ pub fn figures(r: &Results, s: &Sweep, figs: &mut Figs) -> Result<()> {
         let file = format!("map-{name}.png");
         figs.draw(
             &file,
-            format!("{what} over ω × {param} ({which})"),
+            format!("{what} over ω × {param} ({which}){marks}"),
             |root| {
                 let area = draw::title(root, &title)?;
                 let (w, h) = area.dim_in_pixel();
                 let f = Fonts::for_height(h);
                 let (plot, side) = area.split_horizontally(w - (w / 4).clamp(150, 260));
+                // The bifurcation markers' legend below the map's own.
+                let side = if marked.is_empty() {
+                    side
+                } else {
+                    let (_, sh) = side.dim_in_pixel();
+                    let block = (f.tick * 1.5 * (marked.len() + 1) as f64 + f.tick) as u32;
+                    let (top, below) = side.split_vertically(sh.saturating_sub(block));
+                    branches::marker_legend(&below, "branches", &marked, f.tick)?;
+                    top
+                };
                 let mut c = ChartBuilder::on(&plot)
                     .margin(8)
                     .x_label_area_size((f.label * 2.8) as u32)
@@ -159,6 +190,7 @@ pub fn figures(r: &Results, s: &Sweep, figs: &mut Figs) -> Result<()> {
                     };
                     Rectangle::new([(ex[*i], ey[*j]), (ex[i + 1], ey[j + 1])], col.filled())
                 }))?;
+                c.draw_series(bifs.iter().map(|b| branches::marker((b.1, b.2), b.0, 6)))?;
                 if *name == "lyap_1" {
                     colorbar(
                         &side,

@@ -11,6 +11,8 @@
 //! | `basins` (+ `attractors`) | `basin*.png`: initial conditions coloured by attractor label, with the attractors' strobe orbits |
 //! | `trace` (+ `strobe`, `cases`) | `time-series.png`, `phase-portrait.png`, `poincare.png` |
 //! | `strobe` of a single case (a one-point grid) | `poincare.png` |
+//! | `branches` (+ `bifurcations`, a sweep's `cases`) | `branches.png`: x_rms of the continued periodic orbits against the continuation parameter, one curve per branch, stable parts solid, unstable parts dashed, folds, period doublings and grazings marked, the sweeps' cases as dots underneath |
+//! | `bifurcations` with the maps above | the folds and period doublings at (ω, line parameter) on every `map-*.png` |
 //!
 //! Every figure is drawn by `plotters` on its bitmap backend and written as
 //! a PNG (the `png` crate), with an embedded font (DejaVu Sans, Bitstream
@@ -24,6 +26,7 @@
 
 mod basin;
 mod bifurcation;
+mod branches;
 mod draw;
 mod map;
 mod response;
@@ -51,7 +54,7 @@ pub const MAX_SIZE: u32 = 8000;
 pub const MAX_LINE_FIGURES: usize = 4;
 
 /// The tables [`plot`] knows.
-pub const TABLES: [&str; 7] = [
+pub const TABLES: [&str; 9] = [
     "cases",
     "strobe",
     "jumps",
@@ -59,6 +62,8 @@ pub const TABLES: [&str; 7] = [
     "basins",
     "attractors",
     "trace",
+    "branches",
+    "bifurcations",
 ];
 
 /// How to plot.
@@ -129,6 +134,7 @@ pub fn plot(dir: &Path, o: &Options) -> Result<Plotted> {
         size: (o.width, o.height),
         written: Vec::new(),
     };
+    let mut sweep = None;
     if r.has("trace") {
         trace::figures(&r, &mut figs)?;
     } else if r.has("basins") {
@@ -138,13 +144,17 @@ pub fn plot(dir: &Path, o: &Options) -> Result<Plotted> {
         if cases.rows == 1 && r.has("strobe") {
             trace::poincare_of_case(&r, &mut figs)?;
         } else {
-            let sweep = sweep::Sweep::read(&r)?;
-            response::figures(&r, &sweep, &mut figs)?;
-            map::figures(&r, &sweep, &mut figs)?;
+            let s = sweep::Sweep::read(&r)?;
+            response::figures(&r, &s, &mut figs)?;
+            map::figures(&r, &s, &mut figs)?;
             if r.has("strobe") {
-                bifurcation::figures(&r, &sweep, &mut figs)?;
+                bifurcation::figures(&r, &s, &mut figs)?;
             }
+            sweep = Some(s);
         }
+    }
+    if r.has("branches") {
+        branches::figures(&r, sweep.as_ref(), &mut figs)?;
     }
     if figs.written.is_empty() {
         return Err(r.bad(format!(
@@ -192,7 +202,7 @@ impl Results {
         }
         if tables.is_empty() {
             return Err(bad(
-                "is not a gearscan result directory: it has no cases, strobe, basins or trace table",
+                "is not a gearscan result directory: it has no cases, strobe, basins, trace or branches table",
             ));
         }
         let kv = parquet::read_metadata(dir, tables[0])?;
@@ -321,6 +331,7 @@ impl Table {
             Values::U32(v) => v.iter().map(|&x| f64::from(x)).collect(),
             Values::U64(v) => v.iter().map(|&x| x as f64).collect(),
             Values::I64(v) => v.iter().map(|&x| x as f64).collect(),
+            Values::Bool(v) => v.iter().map(|&x| f64::from(u8::from(x))).collect(),
             Values::Str(_) => {
                 return Err(bad_dir(
                     &self.dir,
@@ -342,11 +353,24 @@ impl Table {
         })
     }
 
-    /// Column `c` as text (numbers are formatted).
+    /// Column `c` as text (numbers are formatted, flags are `true`/`false`).
     pub fn strs(&self, c: &str) -> Result<Vec<String>> {
         Ok(match self.col(c)? {
             Values::Str(v) => v.clone(),
+            Values::Bool(v) => v.iter().map(|x| x.to_string()).collect(),
             _ => self.f64s(c)?.iter().map(|x| x.to_string()).collect(),
+        })
+    }
+
+    /// Column `c` as flags: a boolean column, or numbers (non-zero is true).
+    pub fn bools(&self, c: &str) -> Result<Vec<bool>> {
+        Ok(match self.col(c)? {
+            Values::Bool(v) => v.clone(),
+            _ => self
+                .f64s(c)?
+                .iter()
+                .map(|&x| x != 0.0 && !x.is_nan())
+                .collect(),
         })
     }
 }

@@ -214,6 +214,7 @@ pub fn table_rows(dir: &Path, table: &str) -> Option<(Vec<String>, Vec<Vec<u64>>
                     Values::F64(v) if v[i].is_nan() => f64::NAN.to_bits(),
                     Values::F64(v) => v[i].to_bits(),
                     Values::Str(v) => hash(&v[i]),
+                    Values::Bool(v) => u64::from(v[i]),
                 })
                 .collect()
         })
@@ -365,6 +366,7 @@ fn variant(v: &Values) -> &'static str {
         Values::I64(_) => "I64",
         Values::F64(_) => "F64",
         Values::Str(_) => "Str",
+        Values::Bool(_) => "Bool",
     }
 }
 
