@@ -45,10 +45,37 @@ pub enum Error {
     /// Writing a result failed.
     #[error("writing {path}: {why}")]
     Write { path: PathBuf, why: String },
+    /// Work too large to be held in memory, with `--force` or without.
+    #[error("{what} is {size}, above the limit of {limit} ({why})")]
+    Limit {
+        what: String,
+        size: usize,
+        limit: usize,
+        why: String,
+    },
 }
 
 /// The library's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// `text` with every control character (newline, carriage return, escape,
+/// …) written as an escape (`\n`, `\u{1b}`), so that a name or path a user
+/// gave cannot split a one-line message or drive the terminal.
+pub fn escape_controls(text: &str) -> std::borrow::Cow<'_, str> {
+    if !text.chars().any(char::is_control) {
+        return text.into();
+    }
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect::<String>()
+        .into()
+}
 
 /// The closest name in `known` to `name`, as a hint for a typo.
 pub fn nearest<'a>(name: &str, known: impl IntoIterator<Item = &'a str>) -> String {
@@ -86,5 +113,11 @@ mod tests {
             " (did you mean `k_a1`?)"
         );
         assert_eq!(super::nearest("zzzzzzzz", ["xi"]), "");
+    }
+
+    #[test]
+    fn control_characters_are_escaped() {
+        assert_eq!(super::escape_controls("plain ω"), "plain ω");
+        assert_eq!(super::escape_controls("a\nb\u{1b}[31m"), "a\\nb\\u{1b}[31m");
     }
 }

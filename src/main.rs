@@ -9,12 +9,29 @@ use clap::Parser;
 use cli::args::Cli;
 
 fn main() -> ExitCode {
+    quiet_broken_pipe();
     match run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // A name or path with a newline must not split the one line.
+            let text = format!("{e:#}");
+            eprintln!("error: {}", gearscan::error::escape_controls(&text));
             ExitCode::from(exit_code(&e))
         }
+    }
+}
+
+/// `gearscan status DIR | head -1`: when the reader goes away, end quietly
+/// as other command-line tools do (killed by SIGPIPE, exit status 141), not
+/// with a panic of `println!`. Rust ignores SIGPIPE by default; this puts
+/// back the default action before anything is written. A run into a
+/// directory stopped this way leaves it consistent, as after `kill -9`.
+fn quiet_broken_pipe() {
+    #[cfg(unix)]
+    // SAFETY: called first thing in `main`, before any other thread exists;
+    // setting a signal's disposition to its default has no other effect.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 
