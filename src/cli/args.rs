@@ -40,6 +40,27 @@ pub enum Command {
     Ensemble(EnsembleArgs),
 }
 
+/// `--threads` above this many per core is refused.
+const THREADS_PER_CORE: usize = 8;
+
+/// `--threads N`: 0 (all cores) up to [`THREADS_PER_CORE`] per core; more
+/// only oversubscribes the cores (and thousands of threads exhaust the
+/// system before the run starts).
+fn threads(text: &str) -> std::result::Result<usize, String> {
+    let n: usize = text
+        .trim()
+        .parse()
+        .map_err(|_| "expected a whole number of threads (0: all cores)".to_string())?;
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let max = THREADS_PER_CORE * cores;
+    if n > max {
+        return Err(format!(
+            "at most {max} threads ({THREADS_PER_CORE} per core, {cores} cores); 0 uses all cores"
+        ));
+    }
+    Ok(n)
+}
+
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum Integrator {
     /// Adaptive Dormand–Prince 5(4) (--rtol, --atol).
@@ -109,7 +130,7 @@ pub struct CaseArgs {
     #[arg(long, value_enum)]
     pub crossings: Option<OnOff>,
     /// Worker threads (0: all cores).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = threads)]
     pub threads: usize,
 }
 
@@ -445,12 +466,16 @@ pub struct EnsembleArgs {
     #[arg(long, default_value_t = 42)]
     pub seed: u64,
     /// Worker threads (0: all cores).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = threads)]
     pub threads: usize,
     /// Also write the per-trajectory table `trajectories/part-00000.parquet` here.
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
+
+/// The most trajectories `gearscan ensemble` holds (2^25, a few GB with
+/// their results).
+pub const MAX_TRAJECTORIES: usize = 1 << 25;
 
 impl EnsembleArgs {
     /// Trajectories and end time, checked: n ≥ 1, end time finite and > 0.
@@ -467,11 +492,13 @@ impl EnsembleArgs {
         };
         let n = self.n.unwrap_or(n);
         let t = self.t_end.unwrap_or(t);
-        if n == 0 {
+        if n == 0 || n > MAX_TRAJECTORIES {
             return Err(Error::InvalidValue {
                 name: "--n".into(),
-                value: "0".into(),
-                why: "needs at least one trajectory".into(),
+                value: n.to_string(),
+                why: format!(
+                    "from 1 to {MAX_TRAJECTORIES} trajectories (the limit: all are held in memory)"
+                ),
             });
         }
         if !(t.is_finite() && t > 0.0) {

@@ -266,8 +266,21 @@ impl GridArgs {
         if let Some(n) = self.starts {
             s.starts = n;
         }
-        s.validate(self.force)
+        if self.run.dry_run {
+            s.validate_for_estimate(self.force)
+        } else {
+            s.validate(self.force)
+        }
     }
+}
+
+/// The limits `--force` does not lift, unless this is a dry run (which
+/// estimates without building the plan).
+fn check_memory(s: &AnyScenario, dry_run: bool) -> Result<()> {
+    if dry_run {
+        return Ok(());
+    }
+    with_scenario!(s, |sc| sc.check_memory())
 }
 
 impl SweepFlags {
@@ -313,7 +326,9 @@ impl SweepFlags {
         if let Some(n) = self.starts {
             s.starts = n;
         }
-        s.validate(self.force)
+        // The memory limits are checked by the caller, which knows whether
+        // this is a dry run.
+        s.validate_for_estimate(self.force)
     }
 }
 
@@ -323,6 +338,11 @@ impl SweepArgs {
     pub fn scenario(&self) -> Result<AnyScenario> {
         let mut s = self.case.scenario(None, "paper")?;
         self.sweep.apply(&mut s)?;
+        match &self.out {
+            // Without --out every record is held until the sweep is printed.
+            None => with_scenario!(&s, |sc| sc.check_memory_whole())?,
+            Some(_) => check_memory(&s, self.run.dry_run)?,
+        }
         Ok(s)
     }
 }
@@ -344,6 +364,7 @@ impl ScanArgs {
         };
         let mut s = self.case.scenario(base, "default")?;
         self.sweep.apply(&mut s)?;
+        check_memory(&s, self.run.dry_run)?;
         Ok(s)
     }
 }
@@ -411,7 +432,8 @@ impl BifurcationArgs {
         if let Some(n) = self.samples {
             s.settings.record = Periods::Fixed(n);
         }
-        s.validate(self.force)
+        s.validate(self.force)?;
+        s.check_memory_whole()
     }
 }
 

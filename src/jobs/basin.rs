@@ -19,7 +19,11 @@ use crate::io::schema::basins::{attractors_columns, basins_columns};
 use crate::jobs;
 use crate::models::{Model, Named};
 use crate::plan::range::Range;
-use crate::plan::scenario::{MAX_CASES, Scenario};
+use crate::plan::scenario::{MAX_CASES, MAX_RUN_CASES, Scenario};
+
+/// The most initial conditions at one ω, `--force` or not: a basin holds
+/// them all, with their records, in memory at once.
+pub const MAX_ICS: usize = 1 << 22;
 
 /// What `gearscan basin` is asked for, beside the scenario.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -89,7 +93,24 @@ impl Spec {
             }
         }
         let (nx, nv) = self.counts();
-        let cases = self.omega.count.saturating_mul(nx).saturating_mul(nv);
+        let per_omega = nx.saturating_mul(nv);
+        if per_omega > MAX_ICS {
+            return Err(Error::Limit {
+                what: "the number of initial conditions at one ω".into(),
+                size: per_omega,
+                limit: MAX_ICS,
+                why: "all of them are held in memory at once, even with --force".into(),
+            });
+        }
+        let cases = self.omega.count.saturating_mul(per_omega);
+        if cases > MAX_RUN_CASES {
+            return Err(Error::Limit {
+                what: "the number of initial conditions".into(),
+                size: cases,
+                limit: MAX_RUN_CASES,
+                why: "even with --force; split the ω range".into(),
+            });
+        }
         if !force && cases > MAX_CASES {
             return Err(Error::TooLarge {
                 what: "the number of initial conditions".into(),
@@ -218,5 +239,8 @@ mod tests {
             Err(Error::TooLarge { .. })
         ));
         assert!(spec.validate(&s, true).is_ok());
+        spec.omega = Range::single(0.78);
+        spec.v0 = Some(Range::parse("v0", "-1:1:3000").unwrap());
+        assert!(matches!(spec.validate(&s, true), Err(Error::Limit { .. })));
     }
 }

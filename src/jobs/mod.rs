@@ -229,27 +229,23 @@ pub fn calibrate<M: Model>(s: &Scenario<M>, threads: usize) -> (usize, f64) {
     } else {
         threads
     };
-    let n = (threads * crate::lanes::WIDTH).min(s.cases().max(1));
-    let all: Vec<M::Params> = match &s.sweep {
-        Some(_) => plan::sweep_lines(s)
-            .into_iter()
-            .flat_map(|l| l.points)
-            .collect(),
-        None => Vec::new(),
+    // The sample's cases are built one by one: a plan too large for memory
+    // (a dry run of 1e12 cases) is estimated without being built.
+    let total = match &s.sweep {
+        Some(sw) => sw
+            .omega
+            .count
+            .saturating_mul(sw.line.as_ref().map_or(1, |a| a.range.count)),
+        None => s.cases(),
     };
-    let total = if s.sweep.is_some() {
-        all.len()
-    } else {
-        s.cases()
-    };
+    let n = (threads * crate::lanes::WIDTH).min(total.max(1));
     let chains: Vec<Chain<M::Params>> = (0..n)
         .map(|k| {
             // Spread the sample evenly over the cases.
-            let i = k * total / n;
-            let p: M::Params = if s.sweep.is_some() {
-                all[i].clone()
-            } else {
-                plan::grid_case(s, i)
+            let i = (k as u128 * total as u128 / n as u128) as usize;
+            let p: M::Params = match plan::sweep_point(s, i) {
+                Some(p) => p,
+                None => plan::grid_case(s, i),
             };
             Chain::single(k as u64, p, s.start)
         })

@@ -44,16 +44,42 @@ pub fn grid_chunk_chains<M: Model>(
 /// The chunks of a scenario's work: ranges of line indices (sweep maps) or
 /// of case indices (grids), in id order.
 pub fn chunks<M: Model>(s: &Scenario<M>) -> Vec<std::ops::Range<usize>> {
-    let (n, size) = match &s.sweep {
-        Some(sw) => (
-            sw.line.as_ref().map_or(1, |a| a.range.count),
-            s.chunk_size.unwrap_or(1),
-        ),
-        None => (s.cases(), s.chunk_size.unwrap_or(256)),
-    };
+    let (n, size) = chunking(s);
     (0..n.div_ceil(size))
         .map(|c| c * size..((c + 1) * size).min(n))
         .collect()
+}
+
+/// The number of [`chunks`], without building them.
+pub fn chunk_count<M: Model>(s: &Scenario<M>) -> usize {
+    let (n, size) = chunking(s);
+    n.div_ceil(size)
+}
+
+/// What is cut into chunks (lines or grid cases) and the chunk size.
+fn chunking<M: Model>(s: &Scenario<M>) -> (usize, usize) {
+    match &s.sweep {
+        Some(sw) => (
+            sw.line.as_ref().map_or(1, |a| a.range.count),
+            s.chunk_size.unwrap_or(1).max(1),
+        ),
+        None => (s.cases(), s.chunk_size.unwrap_or(256).max(1)),
+    }
+}
+
+/// Case `i` of a sweep map's [`sweep_lines`] (line by line, ω ascending),
+/// without building the others.
+pub fn sweep_point<M: Model>(s: &Scenario<M>, i: usize) -> Option<M::Params> {
+    let sw = s.sweep.as_ref()?;
+    let (line, k) = (i / sw.omega.count, i % sw.omega.count);
+    let mut p = s.params.clone();
+    if let Some(a) = &sw.line {
+        p.set(&a.name, a.range.value(line))
+            .expect("axes are validated");
+    }
+    p.set("omega", sw.omega.value(k))
+        .expect("axes are validated");
+    Some(p)
 }
 
 /// Highest harmonic any case of the scenario can have.
@@ -142,5 +168,6 @@ mod tests {
         }
         s.chunk_size = Some(4);
         assert_eq!(chunks(&s), vec![0..4, 4..6]);
+        assert_eq!(chunk_count(&s), 2);
     }
 }

@@ -16,6 +16,19 @@ use crate::plan::range::{Axis, Direction, Range};
 pub const MAX_CASES: usize = 5_000_000;
 /// Ranges longer than this need `--force`.
 pub const MAX_COUNT: usize = 1_000_000;
+/// The most cases of one run, `--force` or not: beyond this, planning the
+/// run (its chunks, the lines of a sweep map) outgrows memory. A dry run
+/// still estimates such a scenario.
+pub const MAX_RUN_CASES: usize = 1_000_000_000;
+/// The most chunks of one run (each is listed in memory and in a manifest).
+pub const MAX_CHUNKS: usize = 10_000_000;
+/// The most memory the cases of a sweep map may take: all its lines are
+/// built before it runs.
+pub const MAX_SWEEP_BYTES: usize = 1 << 30;
+/// The most memory the records a run holds at once may take: one chunk's
+/// (with its starts), or every case's for a sweep printed without `--out`.
+pub const MAX_HELD_BYTES: usize = 4 << 30;
+
 /// The largest `--starts`: beyond this a basin map (`gearscan basin`) is
 /// the better tool.
 pub const MAX_STARTS: u32 = 4096;
@@ -208,6 +221,95 @@ impl<M: Model> Scenario<M> {
                 limit: MAX_CASES,
             });
         }
+        self.check_memory()
+    }
+
+    /// [`Scenario::validate`] without [`Scenario::check_memory`]: what a dry
+    /// run needs, which counts the work without building it.
+    pub fn validate_for_estimate(&self, force: bool) -> Result<()> {
+        match self.validate(force) {
+            Err(Error::Limit { .. }) => Ok(()),
+            other => other,
+        }
+    }
+
+    /// The limits `--force` does not lift: a run whose plan (its chunks, a
+    /// sweep map's lines of cases) would not fit in memory is refused
+    /// ([`Error::Limit`]) before anything is allocated.
+    pub fn check_memory(&self) -> Result<()> {
+        let limit = |what: &str, size: usize, limit: usize| {
+            Err(Error::Limit {
+                what: what.into(),
+                size,
+                limit,
+                why: "a run plans all of it in memory, even with --force; split it into \
+                      several scenarios"
+                    .into(),
+            })
+        };
+        if self.cases() > MAX_RUN_CASES {
+            return limit("the number of cases", self.cases(), MAX_RUN_CASES);
+        }
+        let chunks = crate::plan::chunk_count(self);
+        if chunks > MAX_CHUNKS {
+            return limit("the number of chunks", chunks, MAX_CHUNKS);
+        }
+        let chunk_cases = match &self.sweep {
+            Some(sw) => {
+                let lines = sw.line.as_ref().map_or(1, |a| a.range.count);
+                let points = sw.omega.count.saturating_mul(lines);
+                let most = MAX_SWEEP_BYTES / std::mem::size_of::<M::Params>().max(1);
+                if points > most {
+                    return limit(
+                        "the number of sweep points (ω values × lines)",
+                        points,
+                        most,
+                    );
+                }
+                let dirs = if sw.direction == Direction::Both {
+                    2
+                } else {
+                    1
+                };
+                sw.omega
+                    .count
+                    .saturating_mul(dirs)
+                    .saturating_mul(self.chunk_size.unwrap_or(1).min(lines))
+            }
+            None => self.cases().min(self.chunk_size.unwrap_or(256)),
+        };
+        self.check_held("the number of cases of one chunk", chunk_cases)
+    }
+
+    /// [`Scenario::check_memory`] for a job that holds every case's record
+    /// at once (a sweep printed without `--out`, a bifurcation diagram).
+    pub fn check_memory_whole(&self) -> Result<()> {
+        self.check_memory()?;
+        self.check_held("the number of cases", self.cases())
+    }
+
+    /// `cases` records (with their starts) held at once must fit in
+    /// [`MAX_HELD_BYTES`].
+    fn check_held(&self, what: &str, cases: usize) -> Result<()> {
+        let periods = match self.settings.record {
+            Periods::Fixed(n) => n as usize,
+            // `auto` records at most 100 periods.
+            Periods::Auto => 100,
+        };
+        let record = std::mem::size_of::<crate::engine::record::CaseRecord<M::Params>>()
+            + periods * std::mem::size_of::<(f64, f64)>();
+        let most = MAX_HELD_BYTES / record / (1 + self.starts as usize);
+        if cases > most {
+            return Err(Error::Limit {
+                what: what.into(),
+                size: cases,
+                limit: most,
+                why: format!(
+                    "their records, {record} bytes each with the recorded periods, are held in \
+                     memory at once, even with --force"
+                ),
+            });
+        }
         Ok(())
     }
 
@@ -343,6 +445,10 @@ mod tests {
         });
         assert!(matches!(s.validate(false), Err(Error::TooLarge { .. })));
         assert!(s.validate(true).is_ok());
+        s.axes[1].range.count = MAX_RUN_CASES;
+        assert!(matches!(s.validate(true), Err(Error::Limit { .. })));
+        assert!(s.validate_for_estimate(true).is_ok());
+        s.axes[1].range.count = MAX_CASES;
         s.settings.record = Periods::Fixed(0);
         assert!(s.validate(true).is_err());
         assert!(Scenario::from_preset("nope").is_err());
