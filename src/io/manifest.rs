@@ -16,11 +16,28 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::io::{schema, temp};
 use crate::models::Model;
 use crate::plan::scenario::Scenario;
 
 /// Name of the file naming the directory's scenario.
 pub const SCENARIO_FILE: &str = "scenario.json";
+
+/// The table folders a scan writes.
+pub const TABLE_DIRS: [&str; 5] = [
+    schema::cases::TABLE,
+    schema::strobe::TABLE,
+    schema::jumps::TABLE,
+    schema::windows::TABLE,
+    schema::starts::TABLE,
+];
+
+/// The folder `gearscan plot DIR` writes its figures into.
+pub const PLOTS_DIR: &str = "plots";
+
+/// How long a run waits for another gearscan that is setting up the same
+/// directory at this moment (its `scenario.json` still a temporary).
+const SETUP_WAIT: std::time::Duration = std::time::Duration::from_secs(10);
 
 /// A stable fingerprint of a scenario: FNV-1a (64 bit) of its JSON.
 pub fn fingerprint<M: Model>(s: &Scenario<M>) -> String {
@@ -62,6 +79,51 @@ pub struct Manifest {
     pub finished: BTreeSet<usize>,
 }
 
+impl Manifest {
+    /// What is wrong with this manifest of a scan of `chunks` chunks with
+    /// `fingerprint`, if anything: a shard that is none (`"shards": 0`,
+    /// shard ≥ shards), another scenario's fingerprint, or chunk ids beyond
+    /// the scan's.
+    pub fn damage(&self, fingerprint: &str, chunks: usize) -> Option<String> {
+        let which = format!("the manifest of shard {}/{}", self.shard, self.shards);
+        if self.shards == 0 || self.shard >= self.shards {
+            return Some(format!("{which} names no valid shard (needs 0 <= I < N)"));
+        }
+        if self.fingerprint != fingerprint {
+            return Some(format!(
+                "{which} is of another scenario (fingerprint {}, the directory's is {fingerprint})",
+                self.fingerprint
+            ));
+        }
+        let beyond: Vec<String> = self
+            .finished
+            .iter()
+            .filter(|&&c| c >= chunks)
+            .take(3)
+            .map(|c| c.to_string())
+            .collect();
+        if !beyond.is_empty() {
+            return Some(format!(
+                "{which} lists chunk ids beyond the scan's {chunks} chunks ({}{})",
+                beyond.join(", "),
+                if self.finished.range(chunks..).count() > 3 {
+                    ", …"
+                } else {
+                    ""
+                }
+            ));
+        }
+        let foreign = self
+            .finished
+            .iter()
+            .find(|&&c| c % self.shards != self.shard);
+        if let Some(c) = foreign {
+            return Some(format!("{which} lists chunk {c}, which is another shard's"));
+        }
+        None
+    }
+}
+
 /// Write `bytes` to `path` atomically: temporary name, sync, rename, sync
 /// the directory.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -69,11 +131,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         path: path.into(),
         why: e.to_string(),
     };
-    let name = path
-        .file_name()
-        .map_or("file".into(), |n| n.to_string_lossy().into_owned());
-    // The pid keeps shards that start together off each other's temporaries.
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    // The writer's pid keeps shards that start together off each other's
+    // temporaries, and lets a later run clean those of a dead one.
+    let tmp = temp::path_for(path);
     let mut f = fs::File::create(&tmp).map_err(fail)?;
     f.write_all(bytes).map_err(fail)?;
     f.sync_all().map_err(fail)?;
@@ -151,19 +211,118 @@ pub struct ScanDir {
     manifest: Manifest,
 }
 
-/// Missing, or holding nothing but hidden files (temporaries of a shard
-/// starting at the same moment).
-fn is_empty_dir(dir: &Path) -> Result<bool> {
+/// The names in `dir` (`None`: it does not exist).
+fn entries(dir: &Path) -> Result<Option<Vec<String>>> {
     match fs::read_dir(dir) {
-        Ok(it) => Ok(it
-            .flatten()
-            .all(|e| e.file_name().to_string_lossy().starts_with('.'))),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(true),
+        Ok(it) => Ok(Some(
+            it.flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect(),
+        )),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
         Err(e) => Err(Error::OutputDir {
             path: dir.into(),
             why: format!("cannot be read: {e}"),
         }),
     }
+}
+
+/// True when a new scan may claim `dir`: it is missing or has no entries at
+/// all (hidden ones such as `.git/` count). A directory holding nothing but
+/// the temporary `scenario.json` of another gearscan setting it up at this
+/// moment (a shard started together with this one) is waited for; such
+/// temporaries of dead processes are removed.
+fn claimable(dir: &Path) -> Result<bool> {
+    let deadline = std::time::Instant::now() + SETUP_WAIT;
+    loop {
+        let Some(names) = entries(dir)? else {
+            return Ok(true);
+        };
+        if names.is_empty() {
+            return Ok(true);
+        }
+        let setting_up: Option<Vec<temp::Writer>> = names
+            .iter()
+            .map(|n| temp::parse(n).filter(|w| w.name == SCENARIO_FILE))
+            .collect();
+        let Some(writers) = setting_up else {
+            return Ok(false);
+        };
+        if writers.iter().all(temp::Writer::is_stale) {
+            temp::clean_stale(dir);
+            continue;
+        }
+        if std::time::Instant::now() >= deadline {
+            return Ok(false);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
+/// True when `name` in a scan directory is a file gearscan writes there:
+/// `scenario.json`, a shard manifest, a temporary of either.
+fn is_scan_file(name: &str) -> bool {
+    let manifest = name
+        .strip_prefix("manifest-shard-")
+        .and_then(|r| r.strip_suffix(".json"))
+        .and_then(|r| r.split_once("-of-"))
+        .is_some_and(|(i, n)| {
+            [i, n]
+                .iter()
+                .all(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
+        });
+    name == SCENARIO_FILE || manifest || temp::parse(name).is_some()
+}
+
+/// True when `name` in table folder of a scan is a chunk file or a
+/// temporary of one.
+fn is_chunk_file(name: &str) -> bool {
+    let chunk = name
+        .strip_prefix("chunk-")
+        .and_then(|r| r.strip_suffix(".parquet"))
+        .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()));
+    chunk || temp::parse(name).is_some()
+}
+
+/// The first entry of scan directory `dir` (or of its table and plot
+/// folders) that gearscan did not write there, as a path relative to `dir`.
+pub fn foreign_entry(dir: &Path) -> Result<Option<PathBuf>> {
+    let mut names = entries(dir)?.unwrap_or_default();
+    names.sort();
+    for name in names {
+        let path = dir.join(&name);
+        if path.is_dir() {
+            let known = TABLE_DIRS.contains(&name.as_str()) || name == PLOTS_DIR;
+            if !known {
+                return Ok(Some(PathBuf::from(name)));
+            }
+            let mut inner = entries(&path)?.unwrap_or_default();
+            inner.sort();
+            let ours = |n: &str| {
+                if name == PLOTS_DIR {
+                    n.ends_with(".png") || temp::parse(n).is_some()
+                } else {
+                    is_chunk_file(n)
+                }
+            };
+            if let Some(n) = inner.iter().find(|n| !ours(n) || path.join(n).is_dir()) {
+                return Ok(Some(Path::new(&name).join(n)));
+            }
+        } else if !is_scan_file(&name) {
+            return Ok(Some(PathBuf::from(name)));
+        }
+    }
+    Ok(None)
+}
+
+/// Remove the temporaries that dead processes left in scan directory
+/// `dir` and its table folders; returns how many.
+pub fn clean_stale_temporaries(dir: &Path) -> usize {
+    let tables: usize = TABLE_DIRS
+        .iter()
+        .map(|t| temp::clean_stale(&dir.join(t)))
+        .sum();
+    temp::clean_stale(dir) + tables
 }
 
 impl ScanDir {
@@ -192,7 +351,7 @@ impl ScanDir {
             shards: mode.shards,
             finished: BTreeSet::new(),
         };
-        if is_empty_dir(dir)? {
+        if claimable(dir)? {
             fs::create_dir_all(dir).map_err(|e| refuse(format!("cannot be created: {e}")))?;
             write_atomic(
                 &dir.join(SCENARIO_FILE),
@@ -220,6 +379,12 @@ impl ScanDir {
                     }
                 )));
             }
+            if let Some(f) = foreign_entry(dir)? {
+                return Err(refuse(format!(
+                    "holds {}, which gearscan did not write; move it away or choose a new --out",
+                    crate::error::escape_controls(&f.display().to_string())
+                )));
+            }
             let manifests = read_manifests(dir)?;
             for m in &manifests {
                 if m.fingerprint != info.fingerprint {
@@ -227,6 +392,9 @@ impl ScanDir {
                         "has a manifest of another scenario (shard {}/{})",
                         m.shard, m.shards
                     )));
+                }
+                if let Some(why) = m.damage(&info.fingerprint, info.chunks) {
+                    return Err(refuse(format!("is damaged: {why}")));
                 }
                 if m.shard == mode.shard && m.shards == mode.shards {
                     own = m.clone();
@@ -245,6 +413,7 @@ impl ScanDir {
                 .iter()
                 .flat_map(|m| m.finished.iter().copied())
                 .collect();
+            clean_stale_temporaries(dir);
         }
         Ok(ScanDir {
             dir: dir.into(),
@@ -267,18 +436,28 @@ impl ScanDir {
 /// Progress of the scan in `dir`, from its manifests.
 pub struct DirStatus {
     pub info: ScanInfo,
+    /// The manifests that are sound.
     pub manifests: Vec<Manifest>,
-    /// Chunks finished by any shard.
+    /// Chunks finished by any shard (of the sound manifests).
     pub finished: BTreeSet<usize>,
+    /// What is wrong with the other manifests, one line each.
+    pub damage: Vec<String>,
 }
 
-/// Read the progress of the scan in `dir`.
+/// Read the progress of the scan in `dir`; manifests that cannot be sound
+/// ([`Manifest::damage`]) are set apart in `damage`, not counted.
 pub fn status(dir: &Path) -> Result<DirStatus> {
     let info = read_info(dir)?.ok_or_else(|| Error::OutputDir {
         path: dir.into(),
         why: "holds no gearscan scan (no scenario.json)".into(),
     })?;
-    let manifests = read_manifests(dir)?;
+    let (manifests, damage): (Vec<Manifest>, Vec<Manifest>) = read_manifests(dir)?
+        .into_iter()
+        .partition(|m| m.damage(&info.fingerprint, info.chunks).is_none());
+    let damage = damage
+        .iter()
+        .filter_map(|m| m.damage(&info.fingerprint, info.chunks))
+        .collect();
     let finished = manifests
         .iter()
         .flat_map(|m| m.finished.iter().copied())
@@ -287,5 +466,6 @@ pub fn status(dir: &Path) -> Result<DirStatus> {
         info,
         manifests,
         finished,
+        damage,
     })
 }

@@ -1,5 +1,6 @@
 //! Input and output: scenario files and presets, the Parquet tables and the
-//! manifest of a result directory.
+//! manifest of a result directory, and the temporaries every file is
+//! written under.
 
 pub mod manifest;
 pub mod parquet;
@@ -8,3 +9,4 @@ mod roundtrip;
 pub mod scenario_file;
 pub mod schema;
 pub mod table;
+pub mod temp;

@@ -9,8 +9,8 @@
 //!
 //! Tables are built column by column ([`Column`]) from the records in the
 //! order given, so row order is the caller's and deterministic. A file is
-//! written under a hidden temporary name (`.<part>.parquet.tmp`, which no
-//! `*.parquet` glob matches), synced, then renamed into place: a reader never
+//! written under a hidden temporary name (`.<part>.parquet.<pid>@<host>.tmp`,
+//! [`crate::io::temp`], which no `*.parquet` glob matches), synced, then renamed into place: a reader never
 //! sees half a file.
 //!
 //! Which columns each table has is the business of its schema
@@ -40,7 +40,7 @@ use crate::io::table::{Column, Metadata, Values};
 /// Write `columns` as `DIR/<table>/<part>.parquet` (ZSTD, `meta` in the
 /// footer), creating the table folder if needed; returns the file's path.
 ///
-/// The file is written as `.<part>.parquet.tmp` in the same folder, synced
+/// The file is written under a temporary name ([`crate::io::temp`]) in the same folder, synced
 /// and renamed into place, replacing an older file of the same name. Errors
 /// if `part` is not a plain file name, the columns differ in length or share
 /// a name, or the file cannot be written.
@@ -66,7 +66,7 @@ pub fn write_table(
     }
     let batch = record_batch(columns).map_err(fail)?;
     fs::create_dir_all(&folder).map_err(|e| fail(e.to_string()))?;
-    let tmp = folder.join(format!(".{part}.parquet.tmp"));
+    let tmp = crate::io::temp::path_for(&path);
     let written = write_file(&tmp, batch, meta)
         .and_then(|()| fs::rename(&tmp, &path).map_err(|e| e.to_string()));
     if let Err(why) = written {

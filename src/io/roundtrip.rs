@@ -274,7 +274,12 @@ fn extra_columns_come_first() {
         "{e}"
     );
     assert!(!dir.0.join("cases/q.parquet").exists());
-    assert!(!dir.0.join("cases/.q.parquet.tmp").exists());
+    let left = fs::read_dir(dir.0.join("cases")).map_or(0, |d| {
+        d.flatten()
+            .filter(|e| e.file_name().to_string_lossy().starts_with(".q.parquet"))
+            .count()
+    });
+    assert_eq!(left, 0, "no temporary left");
 }
 
 #[test]

@@ -26,7 +26,8 @@ use crate::plan::scenario::{AnyScenario, Scenario, Sweep};
 enum RangeValue {
     Num(f64),
     Text(String),
-    Table { start: f64, stop: f64, count: usize },
+    /// `{ start = …, stop = …, count = … }`, its keys checked by [`range`].
+    Table(toml::Table),
 }
 
 /// A number of periods or `"auto"`.
@@ -134,12 +135,50 @@ fn range(name: &str, v: &RangeValue) -> Result<Range> {
             Ok(r)
         }
         RangeValue::Text(t) => Range::parse(name, t),
-        &RangeValue::Table { start, stop, count } => {
-            let r = Range { start, stop, count };
+        RangeValue::Table(t) => {
+            let r = range_table(name, t)?;
             r.check(name)?;
             Ok(r)
         }
     }
+}
+
+/// An inline range table: exactly `start`, `stop` (numbers) and `count` (a
+/// whole number); any other key is refused by name.
+fn range_table(name: &str, t: &toml::Table) -> Result<Range> {
+    const KEYS: [&str; 3] = ["start", "stop", "count"];
+    let keys: Vec<&str> = t.keys().map(String::as_str).collect();
+    let err = |why: String| Error::Parse {
+        name: name.into(),
+        text: format!("{{ {} }}", keys.join(", ")),
+        why,
+    };
+    if let Some(k) = keys.iter().find(|k| !KEYS.contains(k)) {
+        return Err(err(format!(
+            "unknown key `{k}` in a range table (it takes start, stop, count){}",
+            nearest(k, KEYS)
+        )));
+    }
+    let number = |k: &str| -> Result<f64> {
+        match t.get(k) {
+            Some(toml::Value::Float(v)) => Ok(*v),
+            Some(toml::Value::Integer(v)) => Ok(*v as f64),
+            Some(_) => Err(err(format!("`{k}` must be a number"))),
+            None => Err(err(format!("missing key `{k}`"))),
+        }
+    };
+    let count = match t.get("count") {
+        Some(toml::Value::Integer(v)) if *v >= 0 => {
+            usize::try_from(*v).map_err(|_| err("`count` is too large".into()))?
+        }
+        Some(_) => return Err(err("`count` must be a whole number".into())),
+        None => return Err(err("missing key `count`".into())),
+    };
+    Ok(Range {
+        start: number("start")?,
+        stop: number("stop")?,
+        count,
+    })
 }
 
 fn periods(name: &str, v: &PeriodsValue) -> Result<Periods> {
@@ -525,5 +564,33 @@ mod tests {
         assert!(e.to_string().contains("at least one point"), "{e}");
         assert!(parse("[set]\nk_b1 = 1\n", Path::new("s.toml")).is_err());
         assert!(parse("form = 3\n", Path::new("s.toml")).is_err());
+    }
+
+    #[test]
+    fn range_tables_take_exactly_their_keys() {
+        let ok = parse(
+            "[sweep]\nomega = { start = 0.5, stop = 1, count = 3 }\n",
+            Path::new("s.toml"),
+        )
+        .unwrap();
+        let AnyScenario::Gear(g) = ok else {
+            panic!("a gear scenario")
+        };
+        let r = g.sweep.unwrap().omega;
+        assert_eq!((r.start, r.stop, r.count), (0.5, 1.0, 3));
+        for (text, says) in [
+            (
+                "{ start = 0.5, stop = 1, count = 3, step = 1 }",
+                "unknown key `step`",
+            ),
+            ("{ lo = 0.5, hi = 1, count = 3 }", "unknown key `hi`"),
+            ("{ start = 0.5, stop = 1 }", "missing key `count`"),
+            ("{ start = 0.5, stop = 1, count = 2.5 }", "whole number"),
+        ] {
+            let e = parse(&format!("[sweep]\nomega = {text}\n"), Path::new("s.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(says) && !e.contains('\n'), "{text}: {e}");
+        }
     }
 }

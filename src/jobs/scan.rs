@@ -100,6 +100,7 @@ fn chunk_files_exist<M: Model>(dir: &Path, s: &Scenario<M>, id: usize) -> bool {
 
 /// Run the scenario's chunks of this shard into `dir`.
 pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &RunOptions) -> Result<RunReport> {
+    s.check_memory()?;
     let start = Instant::now();
     let chunks = plan::chunks(s);
     let info = ScanInfo {
@@ -125,13 +126,8 @@ pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &RunOptions) -> Result<RunR
         .copied()
         .filter(|&c| !(sd.finished.contains(&c) && chunk_files_exist(dir, s, c)))
         .collect();
-    // A killed run may have left a chunk's file under its temporary name;
-    // only this run redoes that chunk, so only it may clear it.
-    for &c in &todo {
-        for t in tables(s) {
-            let _ = std::fs::remove_file(dir.join(t).join(format!(".{}.parquet.tmp", part(c))));
-        }
-    }
+    // A killed run's temporaries were cleaned when the directory was opened
+    // (those of dead processes only: [`crate::io::temp`]).
     let lines = plan::sweep_lines(s);
     let chains_of = |c: usize| -> Vec<Chain<M::Params>> {
         match &s.sweep {
@@ -341,6 +337,15 @@ fn write_grid_wave<M: Model>(
         (o.progress)(Event::Chunk { id: c });
     }
     Ok(wave.len())
+}
+
+/// The number of chunks of shard `(i, n)` among `total`, without listing
+/// them (0 for a shard that is none, `n == 0` or `i >= n`).
+pub fn shard_chunk_count(total: usize, (i, n): (usize, usize)) -> usize {
+    if n == 0 || i >= n || i >= total {
+        return 0;
+    }
+    (total - i).div_ceil(n)
 }
 
 /// Chunks of shard `(i, n)` among `total`.
