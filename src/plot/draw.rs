@@ -119,10 +119,7 @@ pub fn render(
         f(&root).map_err(|e| fail(format!("drawing: {e}")))?;
         root.present().map_err(|e| fail(e.to_string()))?;
     }
-    let name = path
-        .file_name()
-        .map_or("figure".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    let tmp = crate::io::temp::path_for(path);
     let written = write_png(&tmp, size, &buf)
         .and_then(|()| fs::rename(&tmp, path).map_err(|e| e.to_string()));
     if let Err(why) = written {
@@ -132,12 +129,34 @@ pub fn render(
     Ok(())
 }
 
+/// The tEXt chunk every figure carries, so that a later `gearscan plot`
+/// knows the file as its own and may replace it ([`is_ours`]).
+const MARK_KEY: &str = "Software";
+const MARK: &str = "gearscan plot";
+
+/// True when `path` is a PNG that gearscan drew (it carries [`MARK`]).
+pub fn is_ours(path: &Path) -> bool {
+    let Ok(file) = File::open(path) else {
+        return false;
+    };
+    let Ok(reader) = png::Decoder::new(std::io::BufReader::new(file)).read_info() else {
+        return false;
+    };
+    reader
+        .info()
+        .uncompressed_latin1_text
+        .iter()
+        .any(|t| t.keyword == MARK_KEY && t.text == MARK)
+}
+
 fn write_png(path: &Path, (w, h): (u32, u32), rgb: &[u8]) -> std::result::Result<(), String> {
     let file = File::create(path).map_err(|e| e.to_string())?;
     let mut enc = png::Encoder::new(BufWriter::new(file), w, h);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
     enc.set_compression(png::Compression::High);
+    enc.add_text_chunk(MARK_KEY.into(), MARK.into())
+        .map_err(|e| e.to_string())?;
     let mut writer = enc.write_header().map_err(|e| e.to_string())?;
     writer.write_image_data(rgb).map_err(|e| e.to_string())?;
     writer.finish().map_err(|e| e.to_string())
@@ -237,8 +256,12 @@ pub fn legend(area: &Area<'_>, heading: &str, entries: &[Entry], size: f64) -> D
     Ok(())
 }
 
+/// The largest magnitude an axis end may have: a span between two such
+/// ends is still a finite number, so ticks and pixel positions stay finite.
+pub const AXIS_LIMIT: f64 = f64::MAX / 4.0;
+
 /// A range covering `values` (finite ones), padded by `pad` of its span,
-/// never empty.
+/// never empty, its ends within ±[`AXIS_LIMIT`] (values beyond are clipped).
 pub fn span(values: impl IntoIterator<Item = f64>, pad: f64) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values {
@@ -250,15 +273,24 @@ pub fn span(values: impl IntoIterator<Item = f64>, pad: f64) -> (f64, f64) {
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
+    let (lo, hi) = (
+        lo.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+        hi.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+    );
     let d = hi - lo;
     // A span below 1e-4 of the values' size is integration noise around one
     // value (such as the strobe samples of a periodic orbit): show the value.
     let size = lo.abs().max(hi.abs()).max(1.0);
-    if d < 1e-4 * size {
+    let (a, b) = if d < 1e-4 * size {
         let mid = 0.5 * (lo + hi);
-        return (mid - 0.1 * size, mid + 0.1 * size);
-    }
-    (lo - pad * d, hi + pad * d)
+        (mid - 0.1 * size, mid + 0.1 * size)
+    } else {
+        (lo - pad * d, hi + pad * d)
+    };
+    (
+        a.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+        b.clamp(-AXIS_LIMIT, AXIS_LIMIT),
+    )
 }
 
 /// Cell edges around sorted grid `values`: halfway between neighbours, half
@@ -322,5 +354,9 @@ mod tests {
             "{lo} {hi}"
         );
         assert_eq!(diverging(0.0), RGBColor(255, 255, 255));
+        for vals in [[-1.7e308, 1.7e308], [1.7e308, 1.7e308], [-f64::MAX, 0.0]] {
+            let (lo, hi) = span(vals, 0.1);
+            assert!(lo < hi && (hi - lo).is_finite(), "{vals:?}: {lo} {hi}");
+        }
     }
 }

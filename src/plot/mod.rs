@@ -119,33 +119,25 @@ pub fn plot(dir: &Path, o: &Options) -> Result<Plotted> {
         }
     }
     let r = Results::open(dir)?;
-    let out = o.out.clone().unwrap_or_else(|| dir.join("plots"));
-    fs::create_dir_all(&out).map_err(|e| Error::OutputDir {
-        path: out.clone(),
-        why: format!("cannot be created: {e}"),
-    })?;
+    let out = o
+        .out
+        .clone()
+        .unwrap_or_else(|| dir.join(crate::io::manifest::PLOTS_DIR));
     let mut figs = Figs {
         out: out.clone(),
         size: (o.width, o.height),
         written: Vec::new(),
+        created: None,
+        prepared: false,
     };
-    if r.has("trace") {
-        trace::figures(&r, &mut figs)?;
-    } else if r.has("basins") {
-        basin::figures(&r, &mut figs)?;
-    } else if r.has("cases") {
-        let cases = r.table("cases")?;
-        if cases.rows == 1 && r.has("strobe") {
-            trace::poincare_of_case(&r, &mut figs)?;
-        } else {
-            let sweep = sweep::Sweep::read(&r)?;
-            response::figures(&r, &sweep, &mut figs)?;
-            map::figures(&r, &sweep, &mut figs)?;
-            if r.has("strobe") {
-                bifurcation::figures(&r, &sweep, &mut figs)?;
-            }
+    let drawn = draw_all(&r, &mut figs);
+    if drawn.is_err() || figs.written.is_empty() {
+        // A folder this run created stays only if it holds figures.
+        if let Some(created) = &figs.created {
+            let _ = fs::remove_dir(created);
         }
     }
+    drawn?;
     if figs.written.is_empty() {
         return Err(r.bad(format!(
             "nothing to plot from its tables ({})",
@@ -157,6 +149,28 @@ pub fn plot(dir: &Path, o: &Options) -> Result<Plotted> {
         figures: figs.written,
         tables: r.tables.clone(),
     })
+}
+
+/// Draw every figure the tables of `r` give.
+fn draw_all(r: &Results, figs: &mut Figs) -> Result<()> {
+    if r.has("trace") {
+        trace::figures(r, figs)?;
+    } else if r.has("basins") {
+        basin::figures(r, figs)?;
+    } else if r.has("cases") {
+        let cases = r.table("cases")?;
+        if cases.rows == 1 && r.has("strobe") {
+            trace::poincare_of_case(r, figs)?;
+        } else {
+            let sweep = sweep::Sweep::read(r)?;
+            response::figures(r, &sweep, figs)?;
+            map::figures(r, &sweep, figs)?;
+            if r.has("strobe") {
+                bifurcation::figures(r, &sweep, figs)?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A result directory: which tables it has, read on demand.
@@ -356,20 +370,55 @@ pub(crate) struct Figs {
     pub out: PathBuf,
     pub size: (u32, u32),
     pub written: Vec<Figure>,
+    /// The output folder, once the first figure made it (`Some` only if
+    /// this run created it).
+    created: Option<PathBuf>,
+    prepared: bool,
 }
 
 impl Figs {
     /// Draw figure `file` (a file name in the output folder) with `f` and
-    /// record it as showing `what`.
+    /// record it as showing `what`. The folder is made with the first
+    /// figure; a file of that name that gearscan did not draw is refused
+    /// ([`Error::OutputDir`]) and left as it is.
     pub fn draw(
         &mut self,
         file: &str,
         what: String,
         f: impl FnOnce(&draw::Area<'_>) -> draw::DrawResult,
     ) -> Result<()> {
+        if !self.prepared {
+            self.prepare()?;
+        }
         let path = self.out.join(file);
+        if fs::symlink_metadata(&path).is_ok() && !draw::is_ours(&path) {
+            return Err(Error::OutputDir {
+                path,
+                why: "exists and is not a figure gearscan drew; it is left as it is (move it \
+                      away or plot into another --out)"
+                    .into(),
+            });
+        }
         draw::render(&path, self.size, f)?;
         self.written.push(Figure { path, what });
+        Ok(())
+    }
+}
+
+impl Figs {
+    /// Make the output folder (remembering whether this run created it)
+    /// and clear the temporaries dead runs left there.
+    fn prepare(&mut self) -> Result<()> {
+        let existed = self.out.is_dir();
+        fs::create_dir_all(&self.out).map_err(|e| Error::OutputDir {
+            path: self.out.clone(),
+            why: format!("cannot be created: {e}"),
+        })?;
+        if !existed {
+            self.created = Some(self.out.clone());
+        }
+        crate::io::temp::clean_stale(&self.out);
+        self.prepared = true;
         Ok(())
     }
 }
