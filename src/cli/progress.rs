@@ -31,16 +31,23 @@ impl Progress {
             let b = ProgressBar::with_draw_target(Some(0), ProgressDrawTarget::stderr());
             b.set_style(
                 ProgressStyle::with_template(
-                    "{bar:40.cyan/blue} {pos}/{len} cases  {per_sec}  ETA {eta}  {msg}",
+                    "{bar:40.cyan/blue} {pos}/{len} cases  {rate}  ETA {eta}  {msg}",
                 )
-                .expect("a valid template"),
+                .expect("a valid template")
+                .with_key(
+                    "rate",
+                    |st: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                        let _ = write!(w, "{}", rate(st.per_sec()));
+                    },
+                ),
             );
             b
         });
         Progress {
             bar,
             quiet,
-            title,
+            // A scenario name with a newline or an escape must not reach the terminal raw.
+            title: gearscan::error::escape_controls(&title).into_owned(),
             total: AtomicUsize::new(0),
             done: AtomicUsize::new(0),
             start: Instant::now(),
@@ -119,4 +126,21 @@ impl Progress {
             b.finish_and_clear();
         }
     }
+}
+
+/// A rate as the bar shows it: whole cases per second with thousands
+/// separators, `1,187 cases/s`.
+pub fn rate(per_sec: f64) -> String {
+    if !per_sec.is_finite() || per_sec < 0.0 {
+        return "- cases/s".into();
+    }
+    let digits = format!("{:.0}", per_sec);
+    let mut out = String::new();
+    for (i, d) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(d);
+    }
+    format!("{out} cases/s")
 }

@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use gearscan::engine::record::CaseRecord;
+use gearscan::error::escape_controls;
 use gearscan::jobs::Summary;
 use gearscan::models::{Model, Named};
 use gearscan::plan::scenario::Scenario;
@@ -264,19 +265,59 @@ pub fn line_param<M: Model>(s: &Scenario<M>) -> &str {
         .map_or("", |a| a.name.as_str())
 }
 
-/// The command that resumes a run into `out`.
+/// The command that resumes a run into `out`, quoted for a POSIX shell so
+/// that it pastes back as it was typed (`--out "my out"`).
 pub fn resume_command(out: &Path, (i, n): (usize, usize)) -> String {
-    let args: Vec<String> = std::env::args().collect();
+    let args: Vec<String> = std::env::args_os()
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect();
     let mut cmd: Vec<String> = args.iter().filter(|a| *a != "--resume").cloned().collect();
     if !args.iter().any(|a| a == "--out" || a.starts_with("--out=")) {
         cmd.push("--out".into());
         cmd.push(out.display().to_string());
     }
     if n > 1 && !args.iter().any(|a| a.starts_with("--shard")) {
-        cmd.push(format!("--shard {i}/{n}"));
+        cmd.push("--shard".into());
+        cmd.push(format!("{i}/{n}"));
     }
     cmd.push("--resume".into());
-    cmd.join(" ")
+    cmd.iter()
+        .map(|a| shell_quote(a))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// `arg` as one word of a POSIX shell: as it is when it holds only
+/// characters no shell treats specially, else in single quotes (a `'` as
+/// `'\''`); with control characters, as bash's `$'…'` with escapes, so the
+/// word stays on one line.
+pub fn shell_quote(arg: &str) -> String {
+    let plain = |c: char| c.is_ascii_alphanumeric() || "_-+=/.,:@%".contains(c);
+    if !arg.is_empty() && arg.chars().all(plain) {
+        return arg.to_string();
+    }
+    if arg.chars().any(char::is_control) {
+        let mut s = String::from("$'");
+        for c in arg.chars() {
+            match c {
+                '\\' => s.push_str("\\\\"),
+                '\'' => s.push_str("\\'"),
+                '\n' => s.push_str("\\n"),
+                '\t' => s.push_str("\\t"),
+                '\r' => s.push_str("\\r"),
+                c if c.is_control() => {
+                    let mut buf = [0u8; 4];
+                    for b in c.encode_utf8(&mut buf).bytes() {
+                        s.push_str(&format!("\\x{b:02x}"));
+                    }
+                }
+                c => s.push(c),
+            }
+        }
+        s.push('\'');
+        return s;
+    }
+    format!("'{}'", arg.replace('\'', "'\\''"))
 }
 
 /// Print what a run into a directory did.
@@ -327,19 +368,20 @@ pub fn outcome<M: Model>(
     );
 }
 
-/// `gearscan status DIR`.
+/// `gearscan status DIR`; a directory with damaged manifests is reported
+/// and is an error (exit code 2).
 pub fn status(dir: &Path) -> anyhow::Result<()> {
     let st = gearscan::io::manifest::status(dir)?;
     let total = st.info.chunks;
     println!(
         "scan `{}` (fingerprint {}), {} cases in {} chunks",
-        st.info.name(),
+        escape_controls(st.info.name()),
         st.info.fingerprint,
         st.info.cases,
         total
     );
     for m in &st.manifests {
-        let mine = gearscan::jobs::scan::shard_chunks(total, (m.shard, m.shards)).len();
+        let mine = gearscan::jobs::scan::shard_chunk_count(total, (m.shard, m.shards));
         println!(
             "  shard {}/{}: {} of {} chunks finished",
             m.shard,
@@ -348,17 +390,30 @@ pub fn status(dir: &Path) -> anyhow::Result<()> {
             mine
         );
     }
+    for d in &st.damage {
+        println!("  damaged: {d}");
+    }
     let pct = 100.0 * st.finished.len() as f64 / total.max(1) as f64;
     println!(
         "finished: {} of {} chunks ({pct:.1}%){}",
         st.finished.len(),
         total,
-        if st.finished.len() == total {
+        if st.finished.len() == total && st.damage.is_empty() {
             ": complete"
         } else {
             ""
         }
     );
+    if !st.damage.is_empty() {
+        return Err(gearscan::error::Error::OutputDir {
+            path: dir.into(),
+            why: format!(
+                "is damaged: {} manifest(s) cannot be right (listed above, not counted)",
+                st.damage.len()
+            ),
+        }
+        .into());
+    }
     Ok(())
 }
 
@@ -368,16 +423,16 @@ pub fn dry_run<M: Model>(
     shard: (usize, usize),
     threads: usize,
 ) -> anyhow::Result<()> {
-    let chunks = gearscan::plan::chunks(s);
-    let mine = gearscan::jobs::scan::shard_chunks(chunks.len(), shard).len();
+    // Counted, not built: a grid of 1e12 cases is estimated in no memory.
+    let chunks = gearscan::plan::chunk_count(s);
+    let mine = gearscan::jobs::scan::shard_chunk_count(chunks, shard);
     let cases = s.cases();
-    let my_cases = (cases as f64 * mine as f64 / chunks.len().max(1) as f64).round() as usize;
+    let my_cases = (cases as f64 * mine as f64 / chunks.max(1) as f64).round() as usize;
     let (n, secs) = gearscan::jobs::calibrate(s, threads);
     let rate = n as f64 / secs.max(1e-9);
     println!(
-        "scenario `{}`: {cases} cases in {} chunks",
-        s.name,
-        chunks.len()
+        "scenario `{}`: {cases} cases in {chunks} chunks",
+        escape_controls(&s.name),
     );
     if shard.1 > 1 {
         println!(
@@ -389,11 +444,21 @@ pub fn dry_run<M: Model>(
         "calibration: {n} cases in {secs:.2} s ({rate:.0} cases/s); estimated run time {} (plus jump refinement)",
         human(my_cases as f64 / rate)
     );
+    if let Err(e) = s.check_memory() {
+        println!("note: a run would be refused: {e}");
+    }
     Ok(())
 }
 
 fn human(secs: f64) -> String {
-    if secs < 120.0 {
+    let years = secs / (365.25 * 86_400.0);
+    if years >= 1e4 {
+        format!("{years:.1e} years")
+    } else if years >= 2.0 {
+        format!("{years:.0} years")
+    } else if secs >= 172_800.0 {
+        format!("{:.1} days", secs / 86_400.0)
+    } else if secs < 120.0 {
         format!("{secs:.0} s")
     } else if secs < 7200.0 {
         format!("{:.0} min", secs / 60.0)
