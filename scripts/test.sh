@@ -25,7 +25,7 @@ read -r rust_passed rust_ignored < <(awk '/^test result: /{
         }
     } END { print p + 0, g + 0 }' "$tmp/cargo-test.log")
 
-echo "== interop: a small scan, a basin and a trace by the release binary, read by DuckDB and pandas"
+echo "== interop: a small scan, a basin, a trace and a continuation by the release binary, read by DuckDB and pandas"
 cargo build --release --locked --quiet --bin gearscan
 gearscan="${CARGO_TARGET_DIR:-target}/release/gearscan"
 "$gearscan" scan --preset default --omega 0.7:0.9:21 --values 0.161:0.181:3 \
@@ -42,6 +42,9 @@ python3 scripts/check_tables.py "$tmp/basin" --tables basins attractors
 interop=$((interop + 1))
 "$gearscan" trace --preset paper-light --omega 0.8 --periods 0:3 --out "$tmp/trace"
 python3 scripts/check_tables.py "$tmp/trace" --tables trace strobe cases
+interop=$((interop + 1))
+"$gearscan" continue --preset paper-light --omega 0.6:1.0 --seed 0.65 --out "$tmp/orbits"
+python3 scripts/check_tables.py "$tmp/orbits" --tables branches bifurcations
 interop=$((interop + 1))
 
 echo "== summary: $rust_passed Rust tests and $interop interop checks passed"

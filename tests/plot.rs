@@ -333,7 +333,9 @@ fn branches_are_drawn_solid_where_stable_and_dashed_where_not() {
     let size = (640, 420);
     // Stability: the S-curve's middle unstable, all stable, all unstable;
     // the last without its bifurcations table.
-    let cases: [(&str, fn(f64) -> bool, bool); 4] = [
+    // (name, stability by curve parameter, with a bifurcations table)
+    type Case = (&'static str, fn(f64) -> bool, bool);
+    let cases: [Case; 4] = [
         ("mixed", |t| t.abs() > 1.001, true),
         ("stable", |_| true, true),
         ("unstable", |_| false, true),

@@ -224,6 +224,9 @@ pub fn continue_distinct<M: Model>(
     Ok(all)
 }
 
+/// Strobe samples (k, x, v) by case (chain, index).
+type Samples = std::collections::HashMap<(u64, u64), Vec<(u64, f64, f64)>>;
+
 /// Seeds from every stable periodic case of a sweep, scan or grid
 /// directory's `cases` and `strobe` tables, for the scenario's model.
 pub fn seeds_from<M: Model>(
@@ -268,8 +271,7 @@ pub fn seeds_from<M: Model>(
         get(&cases, "status")?,
         get(&cases, "period")?,
     );
-    let mut samples: std::collections::HashMap<(u64, u64), Vec<(u64, f64, f64)>> =
-        Default::default();
+    let mut samples: Samples = Default::default();
     let (sc, si, sk, sx, sv) = (
         get(&strobe, "chain")?,
         get(&strobe, "index")?,

@@ -70,13 +70,12 @@ impl Kind {
     }
 }
 
+/// A bifurcation marker: a filled shape with its outline.
+pub type Marker<C, DB> = ComposedElement<C, DB, Polygon<(i32, i32)>, PathElement<(i32, i32)>>;
+
 /// The marker of `kind` at `at` (chart or pixel coordinates), `r` pixels
 /// across half, filled with the kind's colour and outlined in black.
-pub fn marker<C, DB: DrawingBackend>(
-    at: C,
-    kind: Kind,
-    r: i32,
-) -> ComposedElement<C, DB, Polygon<(i32, i32)>, PathElement<(i32, i32)>> {
+pub fn marker<C, DB: DrawingBackend>(at: C, kind: Kind, r: i32) -> Marker<C, DB> {
     let shape = kind.shape(r);
     let mut outline = shape.clone();
     outline.push(shape[0]);
