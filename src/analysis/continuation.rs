@@ -201,6 +201,23 @@ pub struct Continued<P> {
     pub undamped_points: usize,
 }
 
+impl<P> Continued<P> {
+    /// Shift every branch id (and every reference to one) by `offset`.
+    pub fn renumber(&mut self, offset: u32) {
+        for p in &mut self.points {
+            p.branch += offset;
+        }
+        for b in &mut self.bifurcations {
+            b.branch += offset;
+            b.child = b.child.map(|x| x + offset);
+        }
+        for b in &mut self.branches {
+            b.branch += offset;
+            b.parent = b.parent.map(|x| x + offset);
+        }
+    }
+}
+
 /// A converged orbit on a branch.
 #[derive(Clone, Debug)]
 struct Sol {

@@ -196,18 +196,7 @@ pub fn continue_distinct<M: Model>(
         }
         let run: Vec<Seed<M::Params>> = wave.iter().map(|&i| pending[i].1.clone()).collect();
         let mut c = continue_branches(model, &run, o)?;
-        let offset = all.branches.len() as u32;
-        for p in &mut c.points {
-            p.branch += offset;
-        }
-        for b in &mut c.bifurcations {
-            b.branch += offset;
-            b.child = b.child.map(|x| x + offset);
-        }
-        for b in &mut c.branches {
-            b.branch += offset;
-            b.parent = b.parent.map(|x| x + offset);
-        }
+        c.renumber(all.branches.len() as u32);
         all.failed_seeds
             .extend(c.failed_seeds.iter().map(|&i| pending[wave[i]].0));
         all.undamped_points += c.undamped_points;
@@ -360,17 +349,7 @@ pub fn of_sweep<M: Model>(
         ..Options::default()
     };
     let mut c = continue_distinct(&model(s), seeds_of(records, &o), &o)?;
-    for p in &mut c.points {
-        p.branch += id_base;
-    }
-    for b in &mut c.bifurcations {
-        b.branch += id_base;
-        b.child = b.child.map(|x| x + id_base);
-    }
-    for b in &mut c.branches {
-        b.branch += id_base;
-        b.parent = b.parent.map(|x| x + id_base);
-    }
+    c.renumber(id_base);
     let line = sw.line.as_ref().map(|a| a.name.as_str());
     crate::analysis::continuation::explain(jumps, &c, line);
     Ok(Some(c))
