@@ -62,8 +62,15 @@ pub struct Floquet {
 impl Floquet {
     /// The multipliers of `m`.
     pub fn of(m: &Mat2) -> Self {
+        Self::with_det(m, m[0][0] * m[1][1] - m[0][1] * m[1][0])
+    }
+
+    /// The multipliers of `m` whose determinant is known to be `det`: for
+    /// a product of Jacobians, the product of theirs, which stays accurate
+    /// where the entries of a strongly unstable orbit's M (1e12) would
+    /// cancel.
+    pub fn with_det(m: &Mat2, det: f64) -> Self {
         let trace = m[0][0] + m[1][1];
-        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
         let half = 0.5 * trace;
         let disc = half * half - det;
         let multipliers = if disc >= 0.0 {

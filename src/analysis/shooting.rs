@@ -127,7 +127,8 @@ impl<'a, M: Model> Shooter<'a, M> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OrbitStats {
     pub floquet: Floquet,
-    /// |det M − exp(∫ ∂y″/∂y′)| / exp(∫ ∂y″/∂y′).
+    /// |det M − exp(∫ ∂y″/∂y′)| / exp(∫ ∂y″/∂y′), det M as the product
+    /// of the periods' det J_k.
     pub det_residual: f64,
     pub x_rms: f64,
     pub x_min: f64,
@@ -138,7 +139,11 @@ pub struct OrbitStats {
 /// The statistics of an orbit from its n segments (in period order).
 pub fn orbit_stats(segs: &[SegmentEnd]) -> OrbitStats {
     let js: Vec<Mat2> = segs.iter().map(|s| s.jac).collect();
-    let floquet = Floquet::of(&monodromy(&js));
+    let det = js
+        .iter()
+        .map(|j| j[0][0] * j[1][1] - j[0][1] * j[1][0])
+        .product();
+    let floquet = Floquet::with_det(&monodromy(&js), det);
     let exact = segs.iter().map(|s| s.trace_integral).sum::<f64>().exp();
     let n = segs.len() as f64;
     let x_min = segs.iter().map(|s| s.x_min).fold(f64::INFINITY, f64::min);
