@@ -18,21 +18,7 @@ use gearscan::models::gear::{Form, Gear, Params, Ste};
 use gearscan::plan::lines::Line;
 use gearscan::plan::range::Direction;
 
-use crate::common::{params, settings_tol};
-
-/// The always-in-contact linear case of tests/physics.rs.
-fn linear(omega: f64) -> Params {
-    params(
-        "paper",
-        &[
-            ("omega", omega),
-            ("f_p", 20.0),
-            ("k_a1", 0.0),
-            ("lambda_pa1", 0.0),
-            ("lambda_ga1", 0.0),
-        ],
-    )
-}
+use crate::common::{linear, params, settings_tol};
 
 /// The exact periodic solution's strobe state and its multipliers.
 fn linear_exact(p: &Params) -> ((f64, f64), [(f64, f64); 2]) {

@@ -7,7 +7,9 @@ use gearscan::engine::record::{Class, Regime, Status};
 use gearscan::lanes::Wide;
 use gearscan::models::gear::{Form, Params, Ste};
 
-use crate::common::{Record, params, rel_err, run, run_rel, settings, settings_tol, single};
+use crate::common::{
+    Record, linear, params, rel_err, run, run_rel, settings, settings_tol, single,
+};
 
 /// P03, P11 and P14 of `tests/data/points.json`: states on their attractors.
 const P03_START: (f64, f64) = (7.090246675605657, 1.5138268839326707);
@@ -15,21 +17,6 @@ const P05_START: (f64, f64) = (15.89336647415233, -0.6764445119340937);
 const P11_START: (f64, f64) = (0.23024124624396342, 0.26900613551285485);
 const P14_START: (f64, f64) = (4.636967379971049, 1.4554364852539672);
 const P21_START: (f64, f64) = (7.74898469456857, 0.8012905486962826);
-
-/// The always-in-contact linear case: no stiffness or radius fluctuation and
-/// a load so large that x stays far above the backlash edge (x > 1).
-fn linear(omega: f64) -> Params {
-    params(
-        "paper",
-        &[
-            ("omega", omega),
-            ("f_p", 20.0),
-            ("k_a1", 0.0),
-            ("lambda_pa1", 0.0),
-            ("lambda_ga1", 0.0),
-        ],
-    )
-}
 
 #[test]
 fn the_linear_case_has_its_exact_steady_response() {

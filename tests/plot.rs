@@ -379,7 +379,6 @@ fn branches_are_drawn_solid_where_stable_and_dashed_where_not() {
         let _ = std::fs::remove_dir_all(&dir);
     }
     let [mixed, stable, unstable, bare] = [pixels[0], pixels[1], pixels[2], pixels[3]];
-    eprintln!("PIXELS {pixels:?}");
     // Dashes leave gaps: the more of the curve unstable, the fewer pixels
     // of its colour; but the unstable parts are drawn.
     assert!(
@@ -485,5 +484,7 @@ fn branches_over_a_scan_and_bifurcations_on_its_maps() {
         "{}",
         lyap(&dir.join("plots"))
     );
-    eprintln!("LYAP {} {}", lyap(&dir.join("plots")), dir.display());
+    for p in [dir, before, o.out.unwrap()] {
+        let _ = std::fs::remove_dir_all(p);
+    }
 }

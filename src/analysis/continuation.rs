@@ -111,8 +111,7 @@ pub struct Bifurcation<P> {
 }
 
 /// How branches are continued.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Options {
     /// The continuation parameter, by name.
     pub param: String,
@@ -140,7 +139,6 @@ pub struct Options {
     /// Bifurcations are refined to this width in the parameter.
     pub refine_tol: f64,
     /// Threads (0: all cores).
-    #[serde(skip)]
     pub threads: usize,
 }
 
@@ -344,6 +342,30 @@ struct Newton {
     dp: Option<Vec<(f64, f64)>>,
 }
 
+impl Newton {
+    /// Newton from `z` on G = 0 and the border c·z = r, the tangent's
+    /// border `ct`.
+    fn new(z: Vec<f64>, c: Vec<f64>, r: f64, ct: Vec<f64>) -> Self {
+        Newton {
+            start: z.clone(),
+            z,
+            c,
+            r,
+            ct,
+            iters: 0,
+            last: f64::INFINITY,
+            dp: None,
+        }
+    }
+
+    /// Newton from `z` at the parameter value `at` (the border e_λ).
+    fn natural(z: Vec<f64>, at: f64, ct: Option<Vec<f64>>) -> Self {
+        let mut e = vec![0.0; z.len()];
+        e[z.len() - 1] = 1.0;
+        Newton::new(z, e.clone(), at, ct.unwrap_or(e))
+    }
+}
+
 /// One direction of one branch.
 struct Run<P> {
     branch: u32,
@@ -353,8 +375,9 @@ struct Run<P> {
     base: P,
     points: Vec<Sol>,
     bifs: Vec<(Test, Sol)>,
-    /// Period doublings already switched from, with the child branch id.
-    children: Vec<(f64, u32)>,
+    /// For a period-2n branch: the parameter value of the period doubling
+    /// it was switched onto at.
+    born_at: Option<f64>,
     ds: f64,
     task: Option<Task>,
     newton: Option<Newton>,
@@ -372,8 +395,6 @@ enum Spawn<P> {
         at: Sol,
         t: Vec<f64>,
         base: P,
-        n: usize,
-        at_lambda: f64,
     },
 }
 
@@ -406,8 +427,8 @@ fn inf_norm(v: &[f64]) -> f64 {
 }
 
 impl<P: Named> Run<P> {
-    fn new(branch: u32, base: P, z: Vec<f64>, task: Task, ds: f64) -> Self {
-        let n = (z.len() - 1) / 2;
+    /// A run of branch `branch` with period-`n` orbits and nothing to do yet.
+    fn new(branch: u32, base: P, n: usize, ds: f64) -> Self {
         Run {
             branch,
             parent: None,
@@ -416,32 +437,13 @@ impl<P: Named> Run<P> {
             base,
             points: Vec::new(),
             bifs: Vec::new(),
-            children: Vec::new(),
+            born_at: None,
             ds,
-            task: Some(task),
+            task: None,
             newton: None,
             queue: Default::default(),
             end: None,
         }
-        .with_newton(z)
-    }
-
-    fn with_newton(mut self, z: Vec<f64>) -> Self {
-        let m = z.len();
-        let mut e = vec![0.0; m];
-        e[m - 1] = 1.0;
-        let r = z[m - 1];
-        self.newton = Some(Newton {
-            start: z.clone(),
-            z,
-            c: e.clone(),
-            r,
-            ct: e,
-            iters: 0,
-            last: f64::INFINITY,
-            dp: None,
-        });
-        self
     }
 
     /// Set up Newton for a point at arclength `sigma` from `a` along `t`.
@@ -449,16 +451,7 @@ impl<P: Named> Run<P> {
         let z: Vec<f64> = a_z.iter().zip(t).map(|(z, t)| z + sigma * t).collect();
         let c = weighted(t, self.n);
         let r = c.iter().zip(&z).map(|(c, z)| c * z).sum();
-        self.newton = Some(Newton {
-            start: z.clone(),
-            z,
-            ct: c.clone(),
-            c,
-            r,
-            iters: 0,
-            last: f64::INFINITY,
-            dp: None,
-        });
+        self.newton = Some(Newton::new(z, c.clone(), r, c));
     }
 
     fn last(&self) -> &Sol {
@@ -563,7 +556,7 @@ impl<P: Named> Run<P> {
                 t,
                 sigma,
                 tries,
-            }) => return self.switch_again(*at, t, sigma, tries, o),
+            }) => return self.switch_again(*at, t, sigma, tries),
             Some(Task::Boundary) => self.stop("left the range"),
             None => self.stop("no task"),
         }
@@ -600,21 +593,8 @@ impl<P: Named> Run<P> {
                 if sol.t[sol.t.len() - 1] < 0.0 {
                     sol.t.iter_mut().for_each(|v| *v = -*v);
                 }
-                let mut back = Run {
-                    branch: self.branch,
-                    parent: None,
-                    backward: true,
-                    n: self.n,
-                    base: self.base.clone(),
-                    points: Vec::new(),
-                    bifs: Vec::new(),
-                    children: Vec::new(),
-                    ds: self.ds,
-                    task: None,
-                    newton: None,
-                    queue: Default::default(),
-                    end: None,
-                };
+                let mut back = Run::new(self.branch, self.base.clone(), self.n, self.ds);
+                back.backward = true;
                 let mut bs = sol.clone();
                 bs.t.iter_mut().for_each(|v| *v = -*v);
                 back.points.push(bs);
@@ -646,23 +626,11 @@ impl<P: Named> Run<P> {
                         .zip(&sol.z)
                         .map(|(a, b)| a + theta * (b - a))
                         .collect();
-                    let m = z.len();
-                    let mut e = vec![0.0; m];
-                    e[m - 1] = 1.0;
                     self.task = Some(Task::Boundary);
-                    self.newton = Some(Newton {
-                        start: z.clone(),
-                        z,
-                        c: e,
-                        r: bound,
-                        ct: weighted(&prev.t, self.n),
-                        iters: 0,
-                        last: f64::INFINITY,
-                        dp: None,
-                    });
+                    self.newton = Some(Newton::natural(z, bound, Some(weighted(&prev.t, self.n))));
                     return Vec::new();
                 }
-                self.queue_events(&prev, &sol, sigma, o);
+                self.queue_events(&prev, &sol, sigma);
                 self.ds = if sol.iters <= 3 {
                     (1.5 * sigma).min(o.ds_max)
                 } else if sol.iters >= 6 {
@@ -724,7 +692,7 @@ impl<P: Named> Run<P> {
                 let d: Vec<f64> = sol.z.iter().zip(&prev.z).map(|(a, b)| a - b).collect();
                 let sigma = dot(&d, &d, self.n).sqrt();
                 sol.s = prev.s + if self.backward { -sigma } else { sigma };
-                self.queue_events(&prev, &sol, sigma, o);
+                self.queue_events(&prev, &sol, sigma);
                 self.points.push(sol);
                 self.end = Some("reached the range's end");
                 self.advance();
@@ -746,7 +714,7 @@ impl<P: Named> Run<P> {
                     .fold(0.0, f64::max);
                 if gap < 1e-6 * (1.0 + inf_norm(&sol.z)) {
                     // Back on the period-n orbit: step further out.
-                    return self.switch_again(*at, t, sigma, tries, o);
+                    return self.switch_again(*at, t, sigma, tries);
                 }
                 orient(&mut sol, &t, n);
                 sol.s = sigma;
@@ -761,14 +729,7 @@ impl<P: Named> Run<P> {
         }
     }
 
-    fn switch_again(
-        &mut self,
-        at: Sol,
-        t: Vec<f64>,
-        sigma: f64,
-        tries: u32,
-        _o: &Options,
-    ) -> Vec<Spawn<P>> {
+    fn switch_again(&mut self, at: Sol, t: Vec<f64>, sigma: f64, tries: u32) -> Vec<Spawn<P>> {
         if tries >= 4 {
             self.stop("no period-2n orbit found");
             return Vec::new();
@@ -807,8 +768,6 @@ impl<P: Named> Run<P> {
                 at,
                 t,
                 base: self.base.clone(),
-                n: 2 * n,
-                at_lambda: best.lambda(),
             });
         }
         self.bifs.push((test, best));
@@ -817,7 +776,7 @@ impl<P: Named> Run<P> {
     }
 
     /// Queue a refinement for every test whose sign differs at `a` and `b`.
-    fn queue_events(&mut self, a: &Sol, b: &Sol, sigma: f64, _o: &Options) {
+    fn queue_events(&mut self, a: &Sol, b: &Sol, sigma: f64) {
         for test in Test::ALL {
             let (fa, fb) = (test.value(a), test.value(b));
             if fa.is_finite() && fb.is_finite() && (fa < 0.0) != (fb < 0.0) && fa != 0.0 {
@@ -902,10 +861,12 @@ pub fn continue_branches<M: Model>(
         let l = seed.params.get(&o.param)?;
         let mut z: Vec<f64> = seed.orbit.iter().flat_map(|&(x, v)| [x, v]).collect();
         z.push(l);
-        runs.push(Run::new(i as u32, seed.params.clone(), z, Task::Seed, o.ds));
+        let mut run = Run::new(i as u32, seed.params.clone(), seed.orbit.len(), o.ds);
+        run.task = Some(Task::Seed);
+        run.newton = Some(Newton::natural(z, l, None));
+        runs.push(run);
     }
     let mut next_id = seeds.len() as u32;
-    let mut failed_seeds = Vec::new();
     loop {
         let active: Vec<usize> = (0..runs.len())
             .filter(|&i| runs[i].task.is_some())
@@ -924,10 +885,6 @@ pub fn continue_branches<M: Model>(
         let mut spawns = Vec::new();
         for (i, at, len) in spans {
             spawns.extend(runs[i].feed(&segs[at..at + len], o));
-            if runs[i].end == Some("seed did not converge") && runs[i].points.is_empty() {
-                failed_seeds.push(i);
-                runs[i].end = Some("seed failed");
-            }
         }
         for s in spawns {
             match s {
@@ -937,42 +894,42 @@ pub fn continue_branches<M: Model>(
                     at,
                     t,
                     base,
-                    n,
-                    at_lambda,
                 } => {
                     if runs.len() >= 2 * o.max_branches {
                         continue;
                     }
                     // One child per period doubling, though both
                     // directions of a branch may refine it.
+                    let (n, at_lambda) = (at.segs.len(), at.lambda());
                     let dup = runs.iter().any(|r| {
                         r.parent == Some(parent)
                             && r.n == n
-                            && r.children
-                                .iter()
-                                .any(|&(l, _)| (l - at_lambda).abs() < 1e-6)
+                            && r.born_at.is_some_and(|l| (l - at_lambda).abs() < 1e-6)
                     });
                     if dup {
                         continue;
                     }
-                    let mut child = Run::new(next_id, base, at.z.clone(), Task::Seed, o.ds);
+                    let mut child = Run::new(next_id, base, n, o.ds);
                     child.parent = Some(parent);
-                    child.children.push((at_lambda, next_id));
-                    debug_assert_eq!(child.n, n);
+                    child.born_at = Some(at_lambda);
                     let sigma = (0.1 * o.ds).max(1e-4);
+                    child.predict(&at.z, &t, sigma);
                     child.task = Some(Task::Switch {
-                        at: Box::new(at.clone()),
-                        t: t.clone(),
+                        at: Box::new(at),
+                        t,
                         sigma,
                         tries: 0,
                     });
-                    child.predict(&at.z, &t, sigma);
                     next_id += 1;
                     runs.push(child);
                 }
             }
         }
     }
+    // A seed whose Newton failed ends its run with no point.
+    let failed_seeds = (0..seeds.len())
+        .filter(|&i| runs[i].points.is_empty())
+        .collect();
     Ok(assemble(&sh, runs, failed_seeds))
 }
 
@@ -1084,7 +1041,7 @@ fn assemble<M: Model>(
                 .find(|c| {
                     c.parent == Some(id)
                         && !c.points.is_empty()
-                        && c.children.iter().any(|&(cl, _)| (cl - l).abs() < 1e-6)
+                        && c.born_at.is_some_and(|cl| (cl - l).abs() < 1e-6)
                 })
                 .map(|c| c.branch);
         }

@@ -103,22 +103,29 @@ pub fn write_parts<P: Named>(
     ])
 }
 
+/// The seed of a stable periodic case of period `period` with strobe
+/// samples `strobe`, if its continuation parameter lies in `o`'s range: its
+/// last `period` samples.
+fn seed<P: Named>(
+    params: &P,
+    period: usize,
+    strobe: &[(f64, f64)],
+    o: &Options,
+) -> Option<Seed<P>> {
+    let v = params.get(&o.param).ok()?;
+    (period > 0 && strobe.len() >= period && (o.lo..=o.hi).contains(&v)).then(|| Seed {
+        params: params.clone(),
+        orbit: strobe[strobe.len() - period..].to_vec(),
+    })
+}
+
 /// One seed per stable periodic case of `records` whose continuation
-/// parameter lies in `o`'s range: its last n strobe samples.
+/// parameter lies in `o`'s range.
 pub fn seeds_of<P: Named>(records: &[CaseRecord<P>], o: &Options) -> Vec<Seed<P>> {
     records
         .iter()
-        .filter(|r| r.status == Status::Ok && r.class == Class::Periodic && r.period > 0)
-        .filter(|r| {
-            r.params
-                .get(&o.param)
-                .is_ok_and(|v| (o.lo..=o.hi).contains(&v))
-        })
-        .filter(|r| r.strobe.len() >= r.period as usize)
-        .map(|r| Seed {
-            params: r.params.clone(),
-            orbit: r.strobe[r.strobe.len() - r.period as usize..].to_vec(),
-        })
+        .filter(|r| r.status == Status::Ok && r.class == Class::Periodic)
+        .filter_map(|r| seed(&r.params, r.period as usize, &r.strobe, o))
         .collect()
 }
 
@@ -282,37 +289,34 @@ pub fn seeds_from<M: Model>(
                 f(&strobe[sv].values, i),
             ));
     }
-    let names: Vec<(String, usize)> = <M::Params as Named>::names(crate::plan::harmonics(s).max(8))
-        .into_iter()
-        .filter_map(|n| col(&cases, &n).map(|i| (n, i)))
+    // The parameter columns: every float column the model takes as a
+    // parameter, however many harmonics the run had.
+    let names: Vec<(&str, usize)> = cases
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| matches!(c.values, Values::F64(_)))
+        .filter(|(_, c)| s.params.clone().set(&c.name, 0.0).is_ok())
+        .map(|(i, c)| (c.name.as_str(), i))
         .collect();
     let mut records = Vec::new();
     for i in 0..cases[ch].values.len() {
-        let mut p = s.params.clone();
-        for (n, c) in &names {
-            p.set(n, f(&cases[*c].values, i))?;
-        }
         let class = text(&cases[cl].values, i);
         let status = text(&cases[st].values, i);
-        let period = u(&cases[pe].values, i) as usize;
-        if class != "periodic" || status != "ok" || period == 0 {
+        if class != "periodic" || status != "ok" {
             continue;
         }
         let Some(mut ss) = samples.remove(&(u(&cases[ch].values, i), u(&cases[ix].values, i)))
         else {
             continue;
         };
+        let mut p = s.params.clone();
+        for (n, c) in &names {
+            p.set(n, f(&cases[*c].values, i))?;
+        }
         ss.sort_by_key(|s| s.0);
-        if ss.len() < period || p.get(&o.param).is_err() {
-            continue;
-        }
-        let v = p.get(&o.param)?;
-        if (o.lo..=o.hi).contains(&v) {
-            records.push(Seed {
-                params: p,
-                orbit: ss[ss.len() - period..].iter().map(|s| (s.1, s.2)).collect(),
-            });
-        }
+        let strobe: Vec<(f64, f64)> = ss.iter().map(|s| (s.1, s.2)).collect();
+        let period = u(&cases[pe].values, i) as usize;
+        records.extend(seed(&p, period, &strobe, o));
     }
     if records.is_empty() {
         return Err(bad(format!(

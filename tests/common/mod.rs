@@ -25,6 +25,21 @@ pub fn params(preset: &str, set: &[(&str, f64)]) -> Params {
     p
 }
 
+/// The always-in-contact linear case: no stiffness or radius fluctuation and
+/// a load so large that x stays far above the backlash edge (x > 1).
+pub fn linear(omega: f64) -> Params {
+    params(
+        "paper",
+        &[
+            ("omega", omega),
+            ("f_p", 20.0),
+            ("k_a1", 0.0),
+            ("lambda_pa1", 0.0),
+            ("lambda_ga1", 0.0),
+        ],
+    )
+}
+
 /// The default settings (DP5 at 1e-8, Lyapunov on) with fixed periods.
 pub fn settings(transient: u32, record: u32) -> Settings {
     Settings {
