@@ -223,7 +223,10 @@ fn panel(area: &Area<'_>, b: &Basin, detail: bool, cap: &str) -> DrawResult {
     if !cap.is_empty() {
         builder.caption(cap, (FAMILY, f.label));
     }
-    let mut c = builder.build_cartesian_2d(ex[0]..ex[ex.len() - 1], ev[0]..ev[ev.len() - 1])?;
+    let mut c = builder.build_cartesian_2d(
+        draw::axis(ex[0], ex[ex.len() - 1]),
+        draw::axis(ev[0], ev[ev.len() - 1]),
+    )?;
     c.configure_mesh()
         .disable_mesh()
         .x_desc(draw::X0)

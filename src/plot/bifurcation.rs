@@ -130,7 +130,7 @@ fn panel_chart(
         .caption(cap, (FAMILY, f.label))
         .x_label_area_size((f.label * 2.8) as u32)
         .y_label_area_size((f.label * 3.6) as u32)
-        .build_cartesian_2d(x0..x1, ys.0..ys.1)?;
+        .build_cartesian_2d(draw::axis(x0, x1), draw::axis(ys.0, ys.1))?;
     c.configure_mesh()
         .x_desc(draw::OMEGA)
         .y_desc(draw::X_STROBE)

@@ -260,6 +260,30 @@ pub fn legend(area: &Area<'_>, heading: &str, entries: &[Entry], size: f64) -> D
 /// ends is still a finite number, so ticks and pixel positions stay finite.
 pub const AXIS_LIMIT: f64 = f64::MAX / 4.0;
 
+/// The range of a chart axis from `lo` to `hi` as plotters can draw it:
+/// both ends finite and within ±[`AXIS_LIMIT`], `lo < hi` (an empty or
+/// NaN range becomes one around its end). Every chart is built on these,
+/// so no value, however large, gives plotters an infinite span to tick.
+pub fn axis(lo: f64, hi: f64) -> std::ops::Range<f64> {
+    let fix = |v: f64, or: f64| {
+        if v.is_nan() {
+            or
+        } else {
+            v.clamp(-AXIS_LIMIT, AXIS_LIMIT)
+        }
+    };
+    let (lo, hi) = (fix(lo, 0.0), fix(hi, 1.0));
+    if lo < hi {
+        return lo..hi;
+    }
+    let d = lo.abs().max(1.0) * 0.1;
+    if lo + d <= AXIS_LIMIT {
+        lo..lo + d
+    } else {
+        lo - d..lo
+    }
+}
+
 /// A range covering `values` (finite ones), padded by `pad` of its span,
 /// never empty, its ends within ±[`AXIS_LIMIT`] (values beyond are clipped).
 pub fn span(values: impl IntoIterator<Item = f64>, pad: f64) -> (f64, f64) {
@@ -354,6 +378,13 @@ mod tests {
             "{lo} {hi}"
         );
         assert_eq!(diverging(0.0), RGBColor(255, 255, 255));
+        assert_eq!(
+            axis(f64::NEG_INFINITY, f64::INFINITY),
+            -AXIS_LIMIT..AXIS_LIMIT
+        );
+        assert_eq!(axis(f64::NAN, f64::NAN), 0.0..1.0);
+        let r = axis(f64::MAX, f64::MAX);
+        assert!(r.start < r.end && r.end <= AXIS_LIMIT, "{r:?}");
         for vals in [[-1.7e308, 1.7e308], [1.7e308, 1.7e308], [-f64::MAX, 0.0]] {
             let (lo, hi) = span(vals, 0.1);
             assert!(lo < hi && (hi - lo).is_finite(), "{vals:?}: {lo} {hi}");

@@ -143,7 +143,10 @@ pub fn figures(r: &Results, s: &Sweep, figs: &mut Figs) -> Result<()> {
                     .margin(8)
                     .x_label_area_size((f.label * 2.8) as u32)
                     .y_label_area_size((f.label * 4.2) as u32)
-                    .build_cartesian_2d(ex[0]..ex[ex.len() - 1], ey[0]..ey[ey.len() - 1])?;
+                    .build_cartesian_2d(
+                        draw::axis(ex[0], ex[ex.len() - 1]),
+                        draw::axis(ey[0], ey[ey.len() - 1]),
+                    )?;
                 c.configure_mesh()
                     .disable_mesh()
                     .x_desc(draw::OMEGA)

@@ -85,7 +85,7 @@ fn chart(area: &Area<'_>, s: &Sweep, l: usize, detail: bool) -> DrawResult {
     } else {
         ymax
     };
-    let (y0, y1) = (0.0, cap * 1.08);
+    let (y0, y1) = (0.0, (cap * 1.08).min(draw::AXIS_LIMIT));
     let mut b = ChartBuilder::on(area);
     b.margin(8)
         .x_label_area_size((f.label * 2.8) as u32)
@@ -93,7 +93,7 @@ fn chart(area: &Area<'_>, s: &Sweep, l: usize, detail: bool) -> DrawResult {
     if !detail {
         b.caption(&s.lines[l].label, (FAMILY, f.label));
     }
-    let mut c = b.build_cartesian_2d(x0..x1, y0..y1)?;
+    let mut c = b.build_cartesian_2d(draw::axis(x0, x1), draw::axis(y0, y1))?;
     c.configure_mesh()
         .x_desc(draw::OMEGA)
         .y_desc(draw::X_RMS)

@@ -100,7 +100,7 @@ pub fn figures(r: &Results, figs: &mut Figs) -> Result<()> {
                 .margin(8)
                 .x_label_area_size((f.label * 2.8) as u32)
                 .y_label_area_size((f.label * 3.6) as u32)
-                .build_cartesian_2d(t0..t1, y0..y1)?;
+                .build_cartesian_2d(draw::axis(t0, t1), draw::axis(y0, y1))?;
             c.configure_mesh()
                 .x_desc(format!(
                     "{} (periods {}..{} of the trace)",
@@ -153,7 +153,7 @@ pub fn figures(r: &Results, figs: &mut Figs) -> Result<()> {
                 .margin(8)
                 .x_label_area_size((f.label * 2.8) as u32)
                 .y_label_area_size((f.label * 3.6) as u32)
-                .build_cartesian_2d(x0..x1, v0..v1)?;
+                .build_cartesian_2d(draw::axis(x0, x1), draw::axis(v0, v1))?;
             c.configure_mesh()
                 .x_desc(format!("{} ({shown} periods)", draw::X))
                 .y_desc(draw::XD)
@@ -266,7 +266,7 @@ fn poincare_chart(area: &Area<'_>, pts: &[(f64, f64)]) -> DrawResult {
         .margin(8)
         .x_label_area_size((f.label * 2.8) as u32)
         .y_label_area_size((f.label * 3.6) as u32)
-        .build_cartesian_2d(x0..x1, v0..v1)?;
+        .build_cartesian_2d(draw::axis(x0, x1), draw::axis(v0, v1))?;
     c.configure_mesh()
         .x_desc(format!("{} at t₀ + kT, {} samples", draw::X, pts.len()))
         .y_desc(draw::XD)
