@@ -25,5 +25,8 @@ mod resume;
 mod sweeps;
 /// Traces against the strobe samples, their columns, and the `trace` command.
 mod traces;
+/// Limits, broken pipes, damaged manifests, foreign files, stale
+/// temporaries, one-line messages (issue 14).
+mod trust;
 /// The tables of reference runs by the binary from before the restructuring, bit for bit.
 mod unchanged;
