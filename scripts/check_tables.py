@@ -35,7 +35,8 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-# Columns every file of a table has, by kind: "uint", "int", "float" or "str".
+# Columns every file of a table has, by kind: "uint", "int", "float", "str" or
+# "bool".
 # Tables not listed here are checked for readability and metadata only.
 # The gear model's own columns, which a zoo model's tables (`--model`, with a
 # `model` column naming it) have instead of its parameters.
@@ -124,6 +125,30 @@ REQUIRED = {
         "period": "uint",
         "status": "str",
     },
+    "branches": {
+        "branch": "uint",
+        "index": "uint",
+        "arclength": "float",
+        "omega": "float",
+        "period": "uint",
+        "stable": "bool",
+        **{c: "float" for c in ["mu1_re", "mu1_im", "mu2_re", "mu2_im", "det_residual"]},
+        "newton_iterations": "uint",
+        **{c: "float" for c in ["x_rms", "x_min", "x_max"]},
+        "regime": "str",
+        "x0": "float",
+        "v0": "float",
+    },
+    "bifurcations": {
+        "branch": "uint",
+        "kind": "str",
+        "omega": "float",
+        "period": "uint",
+        **{c: "float" for c in ["x_rms", "x_min", "x_max"]},
+        **{c: "float" for c in ["mu1_re", "mu1_im", "mu2_re", "mu2_im"]},
+        **{c: "float" for c in ["x0", "v0", "arclength", "edge"]},
+        "child": "int",
+    },
     "trace": {
         "t": "float",
         "period": "uint",
@@ -146,6 +171,7 @@ KNOWN_VALUES = {
     "status": {"ok", "diverged", "stalled"},
     "contact": {"back", "free", "drive"},
     "source": {"sweeps", "starts"},
+    "kind": {"fold", "period_doubling", "grazing"},
 }
 
 DUCKDB_TYPES = {
@@ -153,6 +179,7 @@ DUCKDB_TYPES = {
     "int": {"TINYINT", "SMALLINT", "INTEGER", "BIGINT"},
     "float": {"DOUBLE", "FLOAT"},
     "str": {"VARCHAR"},
+    "bool": {"BOOLEAN"},
 }
 
 ARROW_TYPES = {
@@ -160,6 +187,7 @@ ARROW_TYPES = {
     "int": pa.types.is_signed_integer,
     "float": pa.types.is_floating,
     "str": lambda t: pa.types.is_string(t) or pa.types.is_large_string(t),
+    "bool": pa.types.is_boolean,
 }
 
 META_KEYS = ["gearscan.scenario", "gearscan.version", "gearscan.commit", "gearscan.lane_width"]
@@ -174,6 +202,8 @@ def pandas_kind_ok(dtype, kind: str) -> bool:
         return api.is_signed_integer_dtype(dtype)
     if kind == "float":
         return api.is_float_dtype(dtype)
+    if kind == "bool":
+        return api.is_bool_dtype(dtype)
     return api.is_string_dtype(dtype) or api.is_object_dtype(dtype)
 
 

@@ -334,6 +334,8 @@ enum Kind {
     Float,
     /// `Str` (UTF-8).
     Str,
+    /// `Bool` (Boolean).
+    Bool,
 }
 
 impl Kind {
@@ -344,6 +346,7 @@ impl Kind {
                 | (Kind::Int, Values::I64(_))
                 | (Kind::Float, Values::F64(_))
                 | (Kind::Str, Values::Str(_))
+                | (Kind::Bool, Values::Bool(_))
         )
     }
 
@@ -354,6 +357,7 @@ impl Kind {
             Kind::Int => matches!(t, D::Int8 | D::Int16 | D::Int32 | D::Int64),
             Kind::Float => matches!(t, D::Float16 | D::Float32 | D::Float64),
             Kind::Str => matches!(t, D::Utf8 | D::LargeUtf8),
+            Kind::Bool => matches!(t, D::Boolean),
         }
     }
 }
@@ -492,6 +496,44 @@ fn required(table: &str) -> Vec<(&'static str, Kind)> {
             ("period", Uint),
             ("status", Str),
         ],
+        "branches" => &[
+            ("branch", Uint),
+            ("index", Uint),
+            ("arclength", Float),
+            ("omega", Float),
+            ("period", Uint),
+            ("stable", Bool),
+            ("mu1_re", Float),
+            ("mu1_im", Float),
+            ("mu2_re", Float),
+            ("mu2_im", Float),
+            ("det_residual", Float),
+            ("newton_iterations", Uint),
+            ("x_rms", Float),
+            ("x_min", Float),
+            ("x_max", Float),
+            ("regime", Str),
+            ("x0", Float),
+            ("v0", Float),
+        ],
+        "bifurcations" => &[
+            ("branch", Uint),
+            ("kind", Str),
+            ("omega", Float),
+            ("period", Uint),
+            ("x_rms", Float),
+            ("x_min", Float),
+            ("x_max", Float),
+            ("mu1_re", Float),
+            ("mu1_im", Float),
+            ("mu2_re", Float),
+            ("mu2_im", Float),
+            ("x0", Float),
+            ("v0", Float),
+            ("arclength", Float),
+            ("edge", Float),
+            ("child", Int),
+        ],
         "trace" => &[
             ("t", Float),
             ("period", Uint),
@@ -509,7 +551,7 @@ fn required(table: &str) -> Vec<(&'static str, Kind)> {
 }
 
 /// The names gearscan writes into its text columns.
-const KNOWN_VALUES: [(&str, &[&str]); 7] = [
+const KNOWN_VALUES: [(&str, &[&str]); 8] = [
     ("form", &["relative", "absolute"]),
     ("ste", &["sine", "parabolic"]),
     (
@@ -530,6 +572,7 @@ const KNOWN_VALUES: [(&str, &[&str]); 7] = [
     ("status", &["ok", "diverged", "stalled"]),
     ("contact", &["back", "free", "drive"]),
     ("source", &["sweeps", "starts"]),
+    ("kind", &["fold", "period_doubling", "grazing"]),
 ];
 
 /// The metadata keys every file carries.
