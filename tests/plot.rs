@@ -13,7 +13,7 @@ use gearscan::io::schema::branches::write_branches;
 use gearscan::io::table::Metadata;
 use gearscan::models::gear::Params;
 
-use crate::common::{fresh, gearscan, stdout};
+use crate::common::{check_tables, fresh, gearscan, stdout};
 
 /// Run gearscan with `args`, expecting exit code 2; returns stderr.
 fn fails(args: &[&str]) -> String {
@@ -348,6 +348,7 @@ fn branches_are_drawn_solid_where_stable_and_dashed_where_not() {
         write_branches(&dir, "part-00000", &s_curve(0.1, stable), &m, "omega").unwrap();
         if with_bifs {
             write_bifurcations(&dir, "part-00000", &folds(0.1), &m, "omega").unwrap();
+            check_tables(&dir, &["branches", "bifurcations"], None);
         }
         let o = Options {
             out: None,
@@ -379,7 +380,6 @@ fn branches_are_drawn_solid_where_stable_and_dashed_where_not() {
         let _ = std::fs::remove_dir_all(&dir);
     }
     let [mixed, stable, unstable, bare] = [pixels[0], pixels[1], pixels[2], pixels[3]];
-    eprintln!("PIXELS {pixels:?}");
     // Dashes leave gaps: the more of the curve unstable, the fewer pixels
     // of its colour; but the unstable parts are drawn.
     assert!(
@@ -485,5 +485,7 @@ fn branches_over_a_scan_and_bifurcations_on_its_maps() {
         "{}",
         lyap(&dir.join("plots"))
     );
-    eprintln!("LYAP {} {}", lyap(&dir.join("plots")), dir.display());
+    for p in [dir, before, o.out.unwrap()] {
+        let _ = std::fs::remove_dir_all(p);
+    }
 }
