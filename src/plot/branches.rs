@@ -70,16 +70,25 @@ impl Kind {
     }
 }
 
-/// A bifurcation marker: a filled shape with its outline.
-pub type Marker<C, DB> = ComposedElement<C, DB, Polygon<(i32, i32)>, PathElement<(i32, i32)>>;
+/// A bifurcation marker: a white halo, the shape, its outline.
+pub type Marker<C, DB> = ComposedElement<
+    C,
+    DB,
+    Polygon<(i32, i32)>,
+    ComposedElement<(i32, i32), DB, Polygon<(i32, i32)>, PathElement<(i32, i32)>>,
+>;
 
 /// The marker of `kind` at `at` (chart or pixel coordinates), `r` pixels
-/// across half, filled with the kind's colour and outlined in black.
+/// across half: filled with the kind's colour, outlined in black, on a
+/// white halo, so that it shows on any map cell (the fold's orange is also
+/// the double-sided regime's).
 pub fn marker<C, DB: DrawingBackend>(at: C, kind: Kind, r: i32) -> Marker<C, DB> {
     let shape = kind.shape(r);
+    let halo = kind.shape(r + 3);
     let mut outline = shape.clone();
     outline.push(shape[0]);
     EmptyElement::at(at)
+        + Polygon::new(halo, WHITE.filled())
         + Polygon::new(shape, kind.color().filled())
         + PathElement::new(outline, BLACK.stroke_width(1))
 }
