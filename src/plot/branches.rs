@@ -306,7 +306,7 @@ fn chart(
     let xlabel = if param == "omega" {
         draw::OMEGA.to_string()
     } else {
-        super::map::param_label(param)
+        draw::param_label(param)
     };
     let mut c = ChartBuilder::on(area)
         .margin(8)

@@ -31,6 +31,18 @@ pub const TIME: &str = "t (time × ω_n)";
 pub const X0: &str = "initial x₀ (/ half-backlash b)";
 pub const V0: &str = "initial x′₀ (/ b·ω_n)";
 
+/// The axis label of line parameter `p`.
+pub fn param_label(p: &str) -> String {
+    match p {
+        "f_p" => "f_p (mean load)".into(),
+        "a" => "a (parabolic STE coefficient)".into(),
+        "xi" => "ξ (damping ratio)".into(),
+        "k_a1" => "k_a1 (mesh-stiffness fluctuation)".into(),
+        "e_r1" => "e_r1 (sine STE amplitude / b)".into(),
+        _ => p.to_string(),
+    }
+}
+
 /// Up-sweeps, down-sweeps, and independent (grid) cases.
 pub const UP: RGBColor = RGBColor(31, 119, 180);
 pub const DOWN: RGBColor = RGBColor(214, 39, 40);

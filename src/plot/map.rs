@@ -29,18 +29,6 @@ const CLASSES: [(&str, RGBColor); 6] = [
     ("unbounded", RGBColor(20, 20, 20)),
 ];
 
-/// The axis label of line parameter `p`.
-pub fn param_label(p: &str) -> String {
-    match p {
-        "f_p" => "f_p (mean load)".into(),
-        "a" => "a (parabolic STE coefficient)".into(),
-        "xi" => "ξ (damping ratio)".into(),
-        "k_a1" => "k_a1 (mesh-stiffness fluctuation)".into(),
-        "e_r1" => "e_r1 (sine STE amplitude / b)".into(),
-        _ => p.to_string(),
-    }
-}
-
 /// What a map shows of a case: a category (its legend text, colour) or a value.
 enum Cell {
     Cat(String, RGBColor),
@@ -108,7 +96,7 @@ pub fn figures(r: &Results, s: &Sweep, figs: &mut Figs) -> Result<()> {
             Box::new(|c: &Case| Cell::Value(c.lyap_1)),
         ),
     ];
-    let ylabel = param_label(param);
+    let ylabel = draw::param_label(param);
     let ex = draw::edges(&xs);
     let ey = draw::edges(&ys);
     let inside = |x: f64, lo: f64, hi: f64| x >= lo.min(hi) && x <= lo.max(hi);
