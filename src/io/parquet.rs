@@ -249,9 +249,9 @@ pub fn table_files(dir: &Path, table: &str) -> Result<Vec<PathBuf>> {
 /// UInt32, UInt64, Float64, Utf8 and Boolean columns come back as the
 /// [`Values`] variants the writers use; Int64 and Int32 columns as `I64`,
 /// Float32 columns (written by other tools) as `F64`. A null reads as NaN,
-/// 0, "" or false (gearscan writes none). Returns [`Error::Parse`], naming the file, for a table with no
-/// files, a file that is not Parquet, an unsupported column type, or files
-/// whose columns differ.
+/// 0, "" or false (gearscan writes none). Returns [`Error::Parse`], naming
+/// the file, for a table with no files, a file that is not Parquet, an
+/// unsupported column type, or files whose columns differ.
 pub fn read_table(dir: &Path, table: &str) -> Result<Vec<Column>> {
     let files = table_files(dir, table)?;
     if files.is_empty() {
