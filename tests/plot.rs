@@ -13,7 +13,7 @@ use gearscan::io::schema::branches::write_branches;
 use gearscan::io::table::Metadata;
 use gearscan::models::gear::Params;
 
-use crate::common::{fresh, gearscan, stdout};
+use crate::common::{check_tables, fresh, gearscan, stdout};
 
 /// Run gearscan with `args`, expecting exit code 2; returns stderr.
 fn fails(args: &[&str]) -> String {
@@ -348,6 +348,7 @@ fn branches_are_drawn_solid_where_stable_and_dashed_where_not() {
         write_branches(&dir, "part-00000", &s_curve(0.1, stable), &m, "omega").unwrap();
         if with_bifs {
             write_bifurcations(&dir, "part-00000", &folds(0.1), &m, "omega").unwrap();
+            check_tables(&dir, &["branches", "bifurcations"], None);
         }
         let o = Options {
             out: None,
