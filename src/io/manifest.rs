@@ -24,12 +24,14 @@ use crate::plan::scenario::Scenario;
 pub const SCENARIO_FILE: &str = "scenario.json";
 
 /// The table folders a scan writes.
-pub const TABLE_DIRS: [&str; 5] = [
+pub const TABLE_DIRS: [&str; 7] = [
     schema::cases::TABLE,
     schema::strobe::TABLE,
     schema::jumps::TABLE,
     schema::windows::TABLE,
     schema::starts::TABLE,
+    schema::branches::TABLE,
+    schema::bifurcations::TABLE,
 ];
 
 /// The folder `gearscan plot DIR` writes its figures into.
