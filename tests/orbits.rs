@@ -2,6 +2,7 @@
 //! linear case, Duffing's hysteresis, the paper-light S-curve.
 
 use std::f64::consts::PI;
+use std::path::Path;
 
 use gearscan::analysis::continuation::{
     BifurcationKind, BranchPoint, Continued, Options, Seed, continue_branches,
@@ -172,8 +173,9 @@ fn check_periodic<M: Model>(model: &M, c: &Continued<M::Params>, every: usize) {
 }
 
 /// Stable points (some of them): the Lyapunov exponents of a long run from
-/// u₀ equal ln|μ|/(nT).
-fn check_lyapunov<M: Model>(model: &M, c: &Continued<M::Params>, every: usize) {
+/// u₀ equal ln|μ|/(nT). True if some checked point had real multipliers
+/// (each exponent checked on its own, not only their sum).
+fn check_lyapunov<M: Model>(model: &M, c: &Continued<M::Params>, every: usize) -> bool {
     let pts: Vec<&BranchPoint<M::Params>> = c
         .points
         .iter()
@@ -214,10 +216,7 @@ fn check_lyapunov<M: Model>(model: &M, c: &Continued<M::Params>, every: usize) {
             );
         }
     }
-    assert!(
-        pts.iter().any(|q| q.multipliers[0].1 == 0.0),
-        "a stable point with real multipliers among the checked ones"
-    );
+    pts.iter().any(|q| q.multipliers[0].1 == 0.0)
 }
 
 /// Duffing's hysteresis (the sweeps' test parameters).
@@ -269,7 +268,10 @@ fn duffing_folds_are_the_sweep_jumps_with_a_saddle_between() {
     assert!(near.iter().any(|n| !n.0 && n.1 > 1.0), "{near:?}");
     check_points(&c);
     check_periodic(&Duffing, &c, 5);
-    check_lyapunov(&Duffing, &c, 25);
+    assert!(
+        check_lyapunov(&Duffing, &c, 25),
+        "a real pair among the checked points"
+    );
     // The stable branches through the sweep's own cases: the seeds' points
     // (arclength 0, at the case's ω) have the case's x_rms.
     let picks: Vec<&CaseRecord<DuffingParams>> = sw.records.iter().step_by(17).collect();
@@ -388,7 +390,10 @@ fn paper_light_s_curve_has_both_folds_and_the_doubling_cascade() {
     }
     check_points(&c);
     check_periodic(&model, &c, 7);
-    check_lyapunov(&model, &c, 20);
+    assert!(
+        check_lyapunov(&model, &c, 20),
+        "a real pair among the checked points"
+    );
     // A damped model: no point where a Neimark–Sacker bifurcation could be.
     assert_eq!(c.undamped_points, 0);
     for q in &c.points {
@@ -405,7 +410,7 @@ fn a_branch_is_the_same_alone_or_beside_others() {
     let o = Options {
         lo: 0.6,
         hi: 0.7,
-        max_period: 0,
+        max_period: 1,
         ..Options::default()
     };
     let a = paper_light_seed(0.65);
@@ -489,6 +494,7 @@ fn continue_prints_both_folds_and_writes_its_tables() {
         let e = String::from_utf8_lossy(&o.stderr);
         assert_eq!(e.trim().lines().count(), 1, "{args:?}: {e}");
     }
+    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
@@ -535,4 +541,121 @@ fn a_scan_with_continuation_names_the_fold_of_each_jump() {
         }
     }
     assert!(gearscan::io::parquet::read_table(&out, "branches").is_ok());
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn a_branch_continues_in_f_p_as_in_omega() {
+    let model = gear();
+    let o = Options {
+        param: "f_p".into(),
+        lo: 0.10,
+        hi: 0.25,
+        max_period: 1,
+        ..Options::default()
+    };
+    let mut seed = paper_light_seed(0.65);
+    seed.params.f_p = 0.171;
+    let c = continue_branches(&model, &[seed], &o).unwrap();
+    assert!(c.failed_seeds.is_empty());
+    assert!(c.points.len() > 10, "{} points", c.points.len());
+    let fp: Vec<f64> = c.points.iter().map(|q| q.params.f_p).collect();
+    for q in &c.points {
+        assert_eq!(q.params.omega.to_bits(), 0.65f64.to_bits(), "{q:?}");
+    }
+    let (lo, hi) = (
+        fp.iter().copied().fold(f64::INFINITY, f64::min),
+        fp.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    );
+    assert!(lo <= 0.10 + 1e-12 && hi >= 0.25 - 1e-12, "f_p {lo} … {hi}");
+    check_points(&c);
+    // Stable throughout, a complex pair at every point: the exponents'
+    // sum is checked.
+    check_lyapunov(&model, &c, 1);
+}
+
+/// A two-line scan with `[continuation]`, run whole and as two shards of
+/// one line each: a chunk continued beside another or alone writes the
+/// same tables. Then `continue --from` on its directory finds the folds of
+/// the line at f_p = 0.171.
+#[test]
+fn a_scans_continuation_is_the_same_whatever_shares_its_wave() {
+    let d = crate::common::fresh("scan-continuation-shards");
+    std::fs::create_dir_all(&d).unwrap();
+    let file = d.join("s.toml");
+    std::fs::write(
+        &file,
+        "params = \"paper-light\"\n[sweep]\nomega = \"0.6:1.0:41\"\nline = \"f_p\"\n\
+         values = \"0.171:0.181:2\"\n[continuation]\nmax_period = 2\n",
+    )
+    .unwrap();
+    let (whole, shards) = (d.join("whole"), d.join("shards"));
+    let scan = |out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "scan",
+            file.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        crate::common::stdout(&args);
+    };
+    scan(&whole, &[]);
+    scan(&shards, &["--shard", "0/2"]);
+    scan(&shards, &["--shard", "1/2"]);
+    crate::common::assert_same_tables(
+        &whole,
+        &shards,
+        &["cases", "jumps", "branches", "bifurcations"],
+    );
+    let from = d.join("from");
+    crate::common::stdout(&[
+        "continue",
+        "--preset",
+        "paper-light",
+        "--omega",
+        "0.6:1.0",
+        "--from",
+        whole.to_str().unwrap(),
+        "--max-period",
+        "2",
+        "--out",
+        from.to_str().unwrap(),
+    ]);
+    let f = gearscan::io::parquet::read_table(&from, "bifurcations").unwrap();
+    let (kind, fp, w) = (
+        crate::common::strs(&f, "kind"),
+        crate::common::floats(&f, "f_p"),
+        crate::common::floats(&f, "omega"),
+    );
+    for target in [0.8367, 0.7164] {
+        assert!(
+            (0..kind.len())
+                .any(|i| kind[i] == "fold" && fp[i] == 0.171 && (w[i] - target).abs() < 2e-3),
+            "a fold near {target}: {kind:?} {w:?}"
+        );
+    }
+    let b = gearscan::io::parquet::read_table(&from, "branches").unwrap();
+    let fps = crate::common::floats(&b, "f_p");
+    assert!(fps.contains(&0.171) && fps.contains(&0.181));
+    // The section's values are checked: one line, exit code 2.
+    for section in ["max_period = 0", "max_period = 65", "ds_max = -1"] {
+        let bad = d.join("bad.toml");
+        std::fs::write(
+            &bad,
+            format!("params = \"paper-light\"\n[sweep]\nomega = \"0.6:1.0:41\"\n[continuation]\n{section}\n"),
+        )
+        .unwrap();
+        let o = crate::common::gearscan()
+            .args(["scan", bad.to_str().unwrap(), "--out"])
+            .arg(d.join("never"))
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{section}");
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(e.trim().lines().count(), 1, "{section}: {e}");
+        assert!(!d.join("never").exists());
+    }
+    std::fs::remove_dir_all(&d).unwrap();
 }

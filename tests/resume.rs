@@ -305,4 +305,5 @@ fn duffing_scans_chunk_shard_and_resume_from_a_file_and_from_flags() {
     // The windows of the hysteresis: one per line at least for γ = 0.5.
     let windows = table_rows(&whole, "windows").unwrap().1;
     assert!(!windows.is_empty());
+    std::fs::remove_dir_all(&d).unwrap();
 }

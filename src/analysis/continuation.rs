@@ -124,8 +124,9 @@ pub struct Options {
     pub ds_max: f64,
     /// Points per direction of a branch at most.
     pub max_points: usize,
-    /// Switch onto the period-2n branch at period doublings, up to this
-    /// period (0: no switching).
+    /// The longest orbit followed, in forcing periods: seeds taken from a
+    /// scan skip longer orbits, and a period doubling switches onto the
+    /// period-2n branch while 2n is at most this (1: no switching).
     pub max_period: u32,
     /// Branches at most, children of period doublings included.
     pub max_branches: usize,
@@ -175,6 +176,8 @@ pub struct Seed<P> {
 #[derive(Clone, Debug, PartialEq)]
 pub struct BranchSummary {
     pub branch: u32,
+    /// The seed (its index among the seeds) the branch grew from.
+    pub seed: usize,
     /// The branch it was switched from at a period doubling.
     pub parent: Option<u32>,
     pub period: u32,
@@ -197,6 +200,91 @@ pub struct Continued<P> {
     /// Points where det M ≥ 1 made a Neimark–Sacker bifurcation possible:
     /// none for a damped model.
     pub undamped_points: usize,
+}
+
+impl<P: Clone> Continued<P> {
+    /// Nothing continued yet.
+    pub fn empty() -> Self {
+        Continued {
+            points: Vec::new(),
+            bifurcations: Vec::new(),
+            branches: Vec::new(),
+            failed_seeds: Vec::new(),
+            undamped_points: 0,
+        }
+    }
+
+    /// What grew from seed `seed` alone, as if it had been the only seed
+    /// (seed 0): its branches renumbered from 0 in the order of their ids.
+    /// A seed's branches never depend on the seeds beside it, so this is
+    /// what continuing it alone gives.
+    pub fn of_seed(&self, seed: usize) -> Continued<P> {
+        let ids: Vec<u32> = self
+            .branches
+            .iter()
+            .filter(|b| b.seed == seed)
+            .map(|b| b.branch)
+            .collect();
+        let new = |id: u32| ids.iter().position(|&x| x == id).map(|i| i as u32);
+        let mut out = Continued::empty();
+        out.failed_seeds = if self.failed_seeds.contains(&seed) {
+            vec![0]
+        } else {
+            Vec::new()
+        };
+        for p in &self.points {
+            if let Some(b) = new(p.branch) {
+                // det M = μ₁μ₂ (the imaginary parts cancel for a pair).
+                let [m1, m2] = p.multipliers;
+                if m1.0 * m2.0 - m1.1 * m2.1 >= 1.0 {
+                    out.undamped_points += 1;
+                }
+                out.points.push(BranchPoint {
+                    branch: b,
+                    ..p.clone()
+                });
+            }
+        }
+        for f in &self.bifurcations {
+            if let Some(b) = new(f.branch) {
+                out.bifurcations.push(Bifurcation {
+                    branch: b,
+                    child: f.child.and_then(new),
+                    ..f.clone()
+                });
+            }
+        }
+        for s in &self.branches {
+            if let Some(b) = new(s.branch) {
+                out.branches.push(BranchSummary {
+                    branch: b,
+                    seed: 0,
+                    parent: s.parent.and_then(new),
+                    ..s.clone()
+                });
+            }
+        }
+        out
+    }
+
+    /// Append `other`, its branch ids shifted past this one's and its seed
+    /// indices by `seeds`, the number of seeds behind this one.
+    pub fn append(&mut self, mut other: Continued<P>, seeds: usize) {
+        let next = self
+            .branches
+            .iter()
+            .map(|b| b.branch + 1)
+            .max()
+            .unwrap_or(0);
+        other.renumber(next);
+        other.branches.iter_mut().for_each(|b| b.seed += seeds);
+        self.failed_seeds
+            .extend(other.failed_seeds.iter().map(|i| i + seeds));
+        self.undamped_points += other.undamped_points;
+        self.points.extend(other.points);
+        self.bifurcations.extend(other.bifurcations);
+        self.branches.extend(other.branches);
+    }
 }
 
 impl<P> Continued<P> {
@@ -366,9 +454,14 @@ impl Newton {
     }
 }
 
+/// Why a seed's run ends without a point when its Newton fails.
+const SEED_FAILED: &str = "seed did not converge";
+
 /// One direction of one branch.
 struct Run<P> {
     branch: u32,
+    /// The seed (its index) the run grew from.
+    seed: usize,
     parent: Option<u32>,
     backward: bool,
     n: usize,
@@ -428,9 +521,10 @@ fn inf_norm(v: &[f64]) -> f64 {
 
 impl<P: Named> Run<P> {
     /// A run of branch `branch` with period-`n` orbits and nothing to do yet.
-    fn new(branch: u32, base: P, n: usize, ds: f64) -> Self {
+    fn new(branch: u32, seed: usize, base: P, n: usize, ds: f64) -> Self {
         Run {
             branch,
+            seed,
             parent: None,
             backward: false,
             n,
@@ -533,7 +627,7 @@ impl<P: Named> Run<P> {
 
     fn failed(&mut self, o: &Options) -> Vec<Spawn<P>> {
         match self.task.take() {
-            Some(Task::Seed) => self.stop("seed did not converge"),
+            Some(Task::Seed) => self.stop(SEED_FAILED),
             Some(Task::Step { sigma }) => {
                 self.ds = 0.5 * sigma;
                 if self.ds < o.ds_min {
@@ -590,10 +684,16 @@ impl<P: Named> Run<P> {
         let task = self.task.take().expect("a converging run has a task");
         match task {
             Task::Seed => {
+                if halved(&sol.z, self.n) {
+                    // A shorter orbit taken twice (a sweep case read as
+                    // period 2n near a period doubling): not a new branch.
+                    self.stop("the seed's orbit has a shorter period");
+                    return Vec::new();
+                }
                 if sol.t[sol.t.len() - 1] < 0.0 {
                     sol.t.iter_mut().for_each(|v| *v = -*v);
                 }
-                let mut back = Run::new(self.branch, self.base.clone(), self.n, self.ds);
+                let mut back = Run::new(self.branch, self.seed, self.base.clone(), self.n, self.ds);
                 back.backward = true;
                 let mut bs = sol.clone();
                 bs.t.iter_mut().for_each(|v| *v = -*v);
@@ -760,8 +860,19 @@ impl<P: Named> Run<P> {
     fn refined(&mut self, test: Test, best: Sol, o: &Options) -> Vec<Spawn<P>> {
         let mut spawn = Vec::new();
         let n = self.n;
+        // A period-2m branch turning where its orbit is the period-m orbit
+        // twice: the period doubling it is born at, not a fold. Beyond it
+        // lie only copies (the other phase, or the m-orbit doubly covered).
+        if test == Test::Fold && halved(&best.z, n) {
+            self.queue.clear();
+            if self.points.len() > 1 {
+                self.points.pop();
+            }
+            self.stop("met the period doubling it is born at");
+            return spawn;
+        }
         let doubling = test == Test::Doubling;
-        if doubling && o.max_period > 0 && 2 * n as u32 <= o.max_period {
+        if doubling && 2 * n as u32 <= o.max_period {
             let (at, t) = doubled(&best);
             spawn.push(Spawn::Child {
                 parent: self.branch,
@@ -794,6 +905,17 @@ impl<P: Named> Run<P> {
 }
 
 /// The forward-difference step in λ.
+/// True if the period-`n` orbit `z` (u₀ … u_{n−1}, λ) is a period-n/2 orbit
+/// twice: u_k = u_{k+n/2} within 1 % of the orbit's size.
+fn halved(z: &[f64], n: usize) -> bool {
+    if n % 2 == 1 {
+        return false;
+    }
+    let h = n / 2;
+    let scale = 1.0 + inf_norm(&z[..2 * n]);
+    (0..2 * h).all(|i| (z[i] - z[i + 2 * h]).abs() < 1e-2 * scale)
+}
+
 fn fd_step(l: f64) -> f64 {
     1e-7 * (1.0 + l.abs())
 }
@@ -861,7 +983,7 @@ pub fn continue_branches<M: Model>(
         let l = seed.params.get(&o.param)?;
         let mut z: Vec<f64> = seed.orbit.iter().flat_map(|&(x, v)| [x, v]).collect();
         z.push(l);
-        let mut run = Run::new(i as u32, seed.params.clone(), seed.orbit.len(), o.ds);
+        let mut run = Run::new(i as u32, i, seed.params.clone(), seed.orbit.len(), o.ds);
         run.task = Some(Task::Seed);
         run.newton = Some(Newton::natural(z, l, None));
         runs.push(run);
@@ -895,7 +1017,13 @@ pub fn continue_branches<M: Model>(
                     t,
                     base,
                 } => {
-                    if runs.len() >= 2 * o.max_branches {
+                    // The limit is per seed, so that a seed's branches do not
+                    // depend on the seeds beside it.
+                    let origin = runs
+                        .iter()
+                        .find(|r| r.branch == parent)
+                        .map_or(0, |r| r.seed);
+                    if runs.iter().filter(|r| r.seed == origin).count() >= 2 * o.max_branches {
                         continue;
                     }
                     // One child per period doubling, though both
@@ -909,7 +1037,7 @@ pub fn continue_branches<M: Model>(
                     if dup {
                         continue;
                     }
-                    let mut child = Run::new(next_id, base, n, o.ds);
+                    let mut child = Run::new(next_id, origin, base, n, o.ds);
                     child.parent = Some(parent);
                     child.born_at = Some(at_lambda);
                     let sigma = (0.1 * o.ds).max(1e-4);
@@ -926,9 +1054,8 @@ pub fn continue_branches<M: Model>(
             }
         }
     }
-    // A seed whose Newton failed ends its run with no point.
     let failed_seeds = (0..seeds.len())
-        .filter(|&i| runs[i].points.is_empty())
+        .filter(|&i| runs[i].end == Some(SEED_FAILED))
         .collect();
     Ok(assemble(&sh, runs, failed_seeds))
 }
@@ -1048,6 +1175,7 @@ fn assemble<M: Model>(
         out.bifurcations.extend(rows);
         out.branches.push(BranchSummary {
             branch: id,
+            seed: first.seed,
             parent: first.parent,
             period: n,
             points: sols.len(),
@@ -1058,10 +1186,13 @@ fn assemble<M: Model>(
 }
 
 /// Name, for each jump of a sweep, the fold or period doubling it falls
-/// off: a bifurcation of the branch the sweep was on before the jump (a
+/// off (or the grazing, for a jump in the contact regime alone): a
+/// bifurcation of the branch the sweep was on before the jump (a
 /// branch of the jump's line and the `before` side's period, passing ω
-/// before the jump stably at the `before` side's x_rms within 1 %), lying
-/// between the two cases of the jump (with 2e-3 to spare). A jump from a
+/// before the jump stably at the `before` side's x_rms within 1 %), or the
+/// period doubling that branch was born at (the period-n branch holding
+/// the `after` state of a 2n → n jump), lying between the two cases of
+/// the jump (with 2e-3 to spare). A jump from a
 /// state that is not periodic (a chaotic attractor's crisis) is left
 /// unexplained, as is one with no such bifurcation: never the nearest
 /// fold of another branch.
@@ -1083,8 +1214,8 @@ pub fn explain<P: Named>(
             j.omega_before.min(j.omega_after) - 2e-3,
             j.omega_before.max(j.omega_after) + 2e-3,
         );
-        // Does branch `id` hold the before-state at ω before the jump?
-        let holds = |id: u32| {
+        // Does branch `id` hold state `side` at `w`?
+        let holds_at = |id: u32, at: f64, side: &crate::analysis::sweep::Side| {
             c.points.windows(2).any(|w| {
                 let (a, b) = (&w[0], &w[1]);
                 let (wa, wb) = (omega(&a.params), omega(&b.params));
@@ -1092,30 +1223,40 @@ pub fn explain<P: Named>(
                     && b.branch == id
                     && a.stable
                     && b.stable
-                    && (wa - j.omega_before) * (wb - j.omega_before) <= 0.0
+                    && a.period == side.period
+                    && (wa - at) * (wb - at) <= 0.0
                     && {
-                        let th = if wb != wa {
-                            (j.omega_before - wa) / (wb - wa)
-                        } else {
-                            0.0
-                        };
+                        let th = if wb != wa { (at - wa) / (wb - wa) } else { 0.0 };
                         let x = a.x_rms + th * (b.x_rms - a.x_rms);
-                        (x - b4.x_rms).abs() < 1e-2 * b4.x_rms.abs().max(1e-9)
+                        (x - side.x_rms).abs() < 1e-2 * side.x_rms.abs().max(1e-9)
                     }
             })
         };
+        let holds = |id: u32| holds_at(id, j.omega_before, b4);
+        // A period-2n state falling back onto the period-n orbit it was
+        // born of.
+        let halving = j.after.class == Class::Periodic
+            && j.after.status == Status::Ok
+            && 2 * j.after.period == b4.period;
         j.bifurcation = c
             .bifurcations
             .iter()
-            .filter(|b| {
-                matches!(
-                    b.kind,
-                    BifurcationKind::Fold | BifurcationKind::PeriodDoubling
-                )
+            .filter(|b| match b.kind {
+                BifurcationKind::Fold | BifurcationKind::PeriodDoubling => true,
+                // A jump in the contact regime alone: the orbit grazes.
+                BifurcationKind::Grazing => j.changed == "regime",
             })
-            .filter(|b| b.period == b4.period && on_line(&b.params))
-            .filter(|b| (lo..=hi).contains(&omega(&b.params)))
-            .filter(|b| holds(b.branch))
+            .filter(|b| on_line(&b.params) && (lo..=hi).contains(&omega(&b.params)))
+            .filter(|b| {
+                // Off the before-state's own branch, or, for a period-2n
+                // state, the period doubling its branch was born at (a
+                // sweep leaving the cascade the way it came in).
+                (b.period == b4.period && holds(b.branch))
+                    || (b.kind == BifurcationKind::PeriodDoubling
+                        && 2 * b.period == b4.period
+                        && (b.child.is_some_and(holds)
+                            || (halving && holds_at(b.branch, j.omega_after, &j.after))))
+            })
             .min_by(|a, b| {
                 (omega(&a.params) - j.omega_jump)
                     .abs()

@@ -183,8 +183,9 @@ pub struct ContinueArgs {
     /// Largest arclength step [default: 0.05].
     #[arg(long)]
     pub ds_max: Option<f64>,
-    /// Switch onto period-2n branches at period doublings up to this period
-    /// (0: no switching) [default: 8].
+    /// The longest orbit followed: `--from` cases of longer period seed
+    /// nothing, and period doublings switch onto period-2n branches while
+    /// 2n is at most this (1: no switching) [default: 8].
     #[arg(long)]
     pub max_period: Option<u32>,
     /// Write `DIR/branches/` and `DIR/bifurcations/` (Parquet).

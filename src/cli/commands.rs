@@ -81,9 +81,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
                 let start = std::time::Instant::now();
                 let mut seeds = Vec::new();
                 for &v in &a.seed {
-                    seeds.push(jobs::continuation::seed_at(
-                        s, &o.param, v, a.period, o.threads,
-                    )?);
+                    seeds.push(jobs::continuation::seed_at(s, v, a.period, &o)?);
                 }
                 if let Some(dir) = &a.from {
                     seeds.extend(jobs::continuation::seeds_from(s, dir, &o)?);

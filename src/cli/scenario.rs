@@ -517,6 +517,14 @@ impl ContinueArgs {
             o.ds = o.ds.min(d);
         }
         if let Some(m) = self.max_period {
+            let most = gearscan::plan::scenario::MAX_ORBIT_PERIOD;
+            if !(1..=most).contains(&m) {
+                return Err(Error::InvalidValue {
+                    name: "--max-period".into(),
+                    value: m.to_string(),
+                    why: format!("must be in 1..={most}"),
+                });
+            }
             o.max_period = m;
         }
         if self.seed.is_empty() && self.from.is_none() {

@@ -20,14 +20,15 @@ use crate::models::{Model, Named};
 use crate::plan::scenario::Scenario;
 
 /// The seed at `value` of `o.param`: integrate the scenario's case there to
-/// its attractor, then take its last n strobe samples as the orbit.
+/// its attractor, then take its last n strobe samples as the orbit (n the
+/// attractor's period, or `period`; at most `o.max_period`).
 pub fn seed_at<M: Model>(
     s: &Scenario<M>,
-    param: &str,
     value: f64,
     period: Option<u32>,
-    threads: usize,
+    o: &Options,
 ) -> Result<Seed<M::Params>> {
+    let (param, threads) = (o.param.as_str(), o.threads);
     let mut p = s.params.clone();
     p.set(param, value)?;
     p.validate()?;
@@ -54,6 +55,12 @@ pub fn seed_at<M: Model>(
             )));
         }
     };
+    if n > o.max_period as usize {
+        return Err(refuse(format!(
+            "the orbit's period {n} is longer than --max-period {}; raise it to follow this orbit",
+            o.max_period
+        )));
+    }
     if n > r.strobe.len() {
         return Err(refuse(format!(
             "--period {n} is longer than the {} recorded periods",
@@ -104,8 +111,8 @@ pub fn write_parts<P: Named>(
 }
 
 /// The seed of a stable periodic case of period `period` with strobe
-/// samples `strobe`, if its continuation parameter lies in `o`'s range: its
-/// last `period` samples.
+/// samples `strobe`, if its continuation parameter lies in `o`'s range and
+/// its period is at most `o.max_period`: its last `period` samples.
 fn seed<P: Named>(
     params: &P,
     period: usize,
@@ -113,7 +120,8 @@ fn seed<P: Named>(
     o: &Options,
 ) -> Option<Seed<P>> {
     let v = params.get(&o.param).ok()?;
-    (period > 0 && strobe.len() >= period && (o.lo..=o.hi).contains(&v)).then(|| Seed {
+    let fits = (1..=o.max_period as usize).contains(&period) && strobe.len() >= period;
+    (fits && (o.lo..=o.hi).contains(&v)).then(|| Seed {
         params: params.clone(),
         orbit: strobe[strobe.len() - period..].to_vec(),
     })
@@ -140,9 +148,9 @@ fn key<P: Named>(p: &P, param: &str) -> Vec<u64> {
 }
 
 /// True if `seed` lies on a branch of `c` of its own parameters: some
-/// branch of its period passes its parameter value with one of the seed's
-/// strobe states there (within 1 % of the orbit's scale, linearly
-/// interpolated between the branch's points).
+/// branch of its period, or of a period dividing it, passes its parameter
+/// value with one of the seed's strobe states there (within 1 % of the
+/// orbit's scale, linearly interpolated between the branch's points).
 fn covered<P: Named>(seed: &Seed<P>, c: &Continued<P>, param: &str) -> bool {
     let k = key(&seed.params, param);
     let v = seed.params.get(param).unwrap_or(f64::NAN);
@@ -154,7 +162,7 @@ fn covered<P: Named>(seed: &Seed<P>, c: &Continued<P>, param: &str) -> bool {
     let n = seed.orbit.len() as u32;
     c.points.windows(2).any(|w| {
         let (a, b) = (&w[0], &w[1]);
-        if a.branch != b.branch || a.period != n || key(&a.params, param) != k {
+        if a.branch != b.branch || n % a.period != 0 || key(&a.params, param) != k {
             return false;
         }
         let (va, vb) = (
@@ -175,49 +183,67 @@ fn covered<P: Named>(seed: &Seed<P>, c: &Continued<P>, param: &str) -> bool {
     })
 }
 
-/// Continue one branch per distinct orbit among `seeds`: in waves, each
-/// wave the first uncovered seed of every parameter set side by side,
-/// after which every seed on a branch found is dropped.
+/// Continue one branch per distinct orbit among `seeds`: the seeds grouped
+/// by every parameter but the continued one ([`continue_groups`]), the
+/// groups' branches numbered one after the other.
 pub fn continue_distinct<M: Model>(
     model: &M,
     seeds: Vec<Seed<M::Params>>,
     o: &Options,
 ) -> Result<Continued<M::Params>> {
-    let mut all = Continued {
-        points: Vec::new(),
-        bifurcations: Vec::new(),
-        branches: Vec::new(),
-        failed_seeds: Vec::new(),
-        undamped_points: 0,
-    };
-    let mut pending: Vec<(usize, Seed<M::Params>)> = seeds.into_iter().enumerate().collect();
-    while !pending.is_empty() && all.branches.len() < o.max_branches {
-        let mut wave: Vec<usize> = Vec::new();
-        let mut keys: Vec<Vec<u64>> = Vec::new();
-        for (i, (_, s)) in pending.iter().enumerate() {
-            let k = key(&s.params, &o.param);
-            if !keys.contains(&k) {
+    let mut keys: Vec<Vec<u64>> = Vec::new();
+    let mut groups: Vec<Vec<(usize, Seed<M::Params>)>> = Vec::new();
+    for (i, s) in seeds.into_iter().enumerate() {
+        let k = key(&s.params, &o.param);
+        match keys.iter().position(|x| *x == k) {
+            Some(g) => groups[g].push((i, s)),
+            None => {
                 keys.push(k);
-                wave.push(i);
+                groups.push(vec![(i, s)]);
             }
         }
-        let run: Vec<Seed<M::Params>> = wave.iter().map(|&i| pending[i].1.clone()).collect();
-        let mut c = continue_branches(model, &run, o)?;
-        c.renumber(all.branches.len() as u32);
-        all.failed_seeds
-            .extend(c.failed_seeds.iter().map(|&i| pending[wave[i]].0));
-        all.undamped_points += c.undamped_points;
-        all.points.extend(c.points);
-        all.bifurcations.extend(c.bifurcations);
-        all.branches.extend(c.branches);
-        let mut i = 0;
-        pending.retain(|(_, s)| {
-            let keep = !wave.contains(&i) && !covered(s, &all, &o.param);
-            i += 1;
-            keep
-        });
+    }
+    let mut all = Continued::empty();
+    for c in continue_groups(model, groups, o)? {
+        all.append(c, 0);
     }
     Ok(all)
+}
+
+/// Continue one branch per distinct orbit in each group of seeds (each
+/// seed with the index its results name it by), every group on its own:
+/// in waves, each wave the first pending seed of every group side by side,
+/// after which every seed on a branch of its group is dropped; a group
+/// stops at `o.max_branches`. A group's result does not depend on the
+/// groups beside it, so a scan's lines continued together equal each line
+/// continued alone.
+pub fn continue_groups<M: Model>(
+    model: &M,
+    groups: Vec<Vec<(usize, Seed<M::Params>)>>,
+    o: &Options,
+) -> Result<Vec<Continued<M::Params>>> {
+    let mut out: Vec<Continued<M::Params>> = groups.iter().map(|_| Continued::empty()).collect();
+    let mut pending: Vec<std::collections::VecDeque<(usize, Seed<M::Params>)>> =
+        groups.into_iter().map(Into::into).collect();
+    loop {
+        let wave: Vec<usize> = (0..pending.len())
+            .filter(|&g| !pending[g].is_empty() && out[g].branches.len() < o.max_branches)
+            .collect();
+        if wave.is_empty() {
+            return Ok(out);
+        }
+        let firsts: Vec<(usize, Seed<M::Params>)> = wave
+            .iter()
+            .filter_map(|&g| pending[g].pop_front())
+            .collect();
+        let seeds: Vec<Seed<M::Params>> = firsts.iter().map(|f| f.1.clone()).collect();
+        let c = continue_branches(model, &seeds, o)?;
+        for (j, &g) in wave.iter().enumerate() {
+            out[g].append(c.of_seed(j), firsts[j].0);
+            let done = &out[g];
+            pending[g].retain(|(_, s)| !covered(s, done, &o.param));
+        }
+    }
 }
 
 /// Strobe samples (k, x, v) by case (chain, index).
@@ -289,13 +315,18 @@ pub fn seeds_from<M: Model>(
                 f(&strobe[sv].values, i),
             ));
     }
-    // The parameter columns: every float column the model takes as a
-    // parameter, however many harmonics the run had.
+    // The parameter columns: every float column whose first value the
+    // model takes as that parameter, however many harmonics the run had.
+    let takes = |c: &Column| match &c.values {
+        Values::F64(v) => v
+            .first()
+            .is_some_and(|&x| s.params.clone().set(&c.name, x).is_ok()),
+        _ => false,
+    };
     let names: Vec<(&str, usize)> = cases
         .iter()
         .enumerate()
-        .filter(|(_, c)| matches!(c.values, Values::F64(_)))
-        .filter(|(_, c)| s.params.clone().set(&c.name, 0.0).is_ok())
+        .filter(|(_, c)| takes(c))
         .map(|(i, c)| (c.name.as_str(), i))
         .collect();
     let mut records = Vec::new();
@@ -327,17 +358,26 @@ pub fn seeds_from<M: Model>(
     Ok(records)
 }
 
-/// A scan's `[continuation]` for one chunk of its lines: the branches of
-/// every line's stable periodic cases over the sweep's ω range, numbered
-/// from `id_base` (so that ids are unique across a directory's chunks), and
-/// each of `jumps` explained by the bifurcation it falls off.
+/// One chunk of a scan's wave for [`of_sweep`]: its records, its jumps
+/// (to be explained) and the first branch id it numbers from.
+pub type ChunkOrbits<'a, P> = (
+    &'a [CaseRecord<P>],
+    &'a mut [crate::analysis::sweep::JumpRow],
+    u32,
+);
+
+/// A scan's `[continuation]` for a wave of chunks, each given as its
+/// records, its jumps and the first branch id it numbers from (so that ids
+/// are unique across a directory's chunks): the branches of every line's
+/// stable periodic cases over the sweep's ω range, every line of the wave
+/// side by side in the lanes, and each jump explained by the bifurcation
+/// it falls off. A chunk's result is the same whatever chunks share its
+/// wave, so resumed and sharded runs write the same tables.
 pub fn of_sweep<M: Model>(
     s: &Scenario<M>,
-    records: &[CaseRecord<M::Params>],
-    jumps: &mut [crate::analysis::sweep::JumpRow],
-    id_base: u32,
+    chunks: &mut [ChunkOrbits<'_, M::Params>],
     threads: usize,
-) -> Result<Option<Continued<M::Params>>> {
+) -> Result<Option<Vec<Continued<M::Params>>>> {
     let (Some(section), Some(sw)) = (&s.continuation, &s.sweep) else {
         return Ok(None);
     };
@@ -352,9 +392,36 @@ pub fn of_sweep<M: Model>(
         threads,
         ..Options::default()
     };
-    let mut c = continue_distinct(&model(s), seeds_of(records, &o), &o)?;
-    c.renumber(id_base);
+    // One group per line (its parameters but ω), numbered by chunk.
+    let mut groups: Vec<Vec<(usize, Seed<M::Params>)>> = Vec::new();
+    let mut owner: Vec<usize> = Vec::new();
+    for (c, (records, _, _)) in chunks.iter().enumerate() {
+        let mut keys: Vec<Vec<u64>> = Vec::new();
+        for (i, seed) in seeds_of(records, &o).into_iter().enumerate() {
+            let k = key(&seed.params, &o.param);
+            let g = match keys.iter().position(|x| *x == k) {
+                Some(g) => groups.len() - keys.len() + g,
+                None => {
+                    keys.push(k);
+                    groups.push(Vec::new());
+                    owner.push(c);
+                    groups.len() - 1
+                }
+            };
+            groups[g].push((i, seed));
+        }
+    }
+    let mut out: Vec<Continued<M::Params>> = chunks.iter().map(|_| Continued::empty()).collect();
+    for (g, c) in continue_groups(&model(s), groups, &o)?
+        .into_iter()
+        .enumerate()
+    {
+        out[owner[g]].append(c, 0);
+    }
     let line = sw.line.as_ref().map(|a| a.name.as_str());
-    crate::analysis::continuation::explain(jumps, &c, line);
-    Ok(Some(c))
+    for ((_, jumps, base), c) in chunks.iter_mut().zip(&mut out) {
+        c.renumber(*base);
+        crate::analysis::continuation::explain(jumps, c, line);
+    }
+    Ok(Some(out))
 }

@@ -259,47 +259,53 @@ fn write_sweep_wave<M: Model>(
     out: &mut RunReport,
     o: &RunOptions,
 ) -> Result<usize> {
-    for &c in wave {
-        let lr = &chunks[c];
-        let mine = |x: &CaseRecord<M::Params>| in_lines(x.chain, lr);
-        let piece = sweep::SweepResult {
-            records: r.records.iter().filter(|x| mine(x)).cloned().collect(),
-            attractors: r
-                .records
-                .iter()
-                .zip(&r.attractors)
-                .filter(|(x, _)| mine(x))
-                .map(|(_, a)| *a)
-                .collect(),
-            jumps: r
-                .jumps
-                .iter()
-                .filter(|j| lr.contains(&(j.line as usize)))
-                .cloned()
-                .collect(),
-            windows: r
-                .windows
-                .iter()
-                .filter(|w| lr.contains(&(w.line as usize)))
-                .cloned()
-                .collect(),
-            starts: r
-                .starts
-                .iter()
-                .filter(|st| lr.contains(&(st.group as usize)))
-                .cloned()
-                .collect(),
-            refine_cases: 0,
-        };
-        let mut piece = piece;
-        let orbits = jobs::continuation::of_sweep(
-            s,
-            &piece.records,
-            &mut piece.jumps,
-            (c as u32) << 16,
-            o.threads,
-        )?;
-        let files = jobs::write_sweep_part(&sd.dir, &part(c), s, &piece, orbits.as_ref())?;
+    let mut pieces: Vec<sweep::SweepResult<M::Params>> = wave
+        .iter()
+        .map(|&c| {
+            let lr = &chunks[c];
+            let mine = |x: &CaseRecord<M::Params>| in_lines(x.chain, lr);
+            sweep::SweepResult {
+                records: r.records.iter().filter(|x| mine(x)).cloned().collect(),
+                attractors: r
+                    .records
+                    .iter()
+                    .zip(&r.attractors)
+                    .filter(|(x, _)| mine(x))
+                    .map(|(_, a)| *a)
+                    .collect(),
+                jumps: r
+                    .jumps
+                    .iter()
+                    .filter(|j| lr.contains(&(j.line as usize)))
+                    .cloned()
+                    .collect(),
+                windows: r
+                    .windows
+                    .iter()
+                    .filter(|w| lr.contains(&(w.line as usize)))
+                    .cloned()
+                    .collect(),
+                starts: r
+                    .starts
+                    .iter()
+                    .filter(|st| lr.contains(&(st.group as usize)))
+                    .cloned()
+                    .collect(),
+                refine_cases: 0,
+            }
+        })
+        .collect();
+    // The whole wave's lines are continued side by side; each chunk's
+    // branches are numbered from its own base.
+    let mut parts: Vec<_> = pieces
+        .iter_mut()
+        .zip(wave)
+        .map(|(p, &c)| (&p.records[..], &mut p.jumps[..], (c as u32) << 16))
+        .collect();
+    let orbits = jobs::continuation::of_sweep(s, &mut parts, o.threads)?;
+    for (k, (&c, piece)) in wave.iter().zip(pieces).enumerate() {
+        let orbit = orbits.as_ref().map(|v| &v[k]);
+        let files = jobs::write_sweep_part(&sd.dir, &part(c), s, &piece, orbit)?;
         sd.finish(c)?;
         piece.records.iter().for_each(|x| out.summary.add(x));
         out.summary.starts += piece.starts.len();

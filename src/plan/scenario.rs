@@ -94,8 +94,9 @@ pub struct Scenario<M: Model = Gear> {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Continuation {
-    /// Switch onto period-2n branches at period doublings up to this period
-    /// (0: no switching).
+    /// The longest orbit continued, in forcing periods: cases of longer
+    /// period seed nothing, and period doublings switch onto the period-2n
+    /// branch while 2n is at most this (1: period-1 orbits only).
     pub max_period: u32,
     /// Largest pseudo-arclength step.
     pub ds_max: f64,
@@ -109,6 +110,45 @@ impl Default for Continuation {
         }
     }
 }
+
+impl Continuation {
+    /// Check the section's values; `sweep`: the scenario has a `[sweep]`.
+    pub fn check(&self, sweep: bool) -> Result<()> {
+        let bad = |name: &str, value: String, why: &str| {
+            Err(Error::InvalidValue {
+                name: format!("continuation.{name}"),
+                value,
+                why: why.into(),
+            })
+        };
+        if !sweep {
+            return bad(
+                "max_period",
+                self.max_period.to_string(),
+                "[continuation] continues a sweep's lines: the scenario needs a [sweep]",
+            );
+        }
+        if !(1..=MAX_ORBIT_PERIOD).contains(&self.max_period) {
+            return bad(
+                "max_period",
+                self.max_period.to_string(),
+                "must be in 1..=64",
+            );
+        }
+        if !(self.ds_max.is_finite() && self.ds_max > 0.0) {
+            return bad(
+                "ds_max",
+                self.ds_max.to_string(),
+                "must be a finite number > 0",
+            );
+        }
+        Ok(())
+    }
+}
+
+/// The longest orbit continuation follows: a Newton system of 2n + 1
+/// unknowns per point, dense, stays small.
+pub const MAX_ORBIT_PERIOD: u32 = 64;
 
 fn is_zero(n: &u32) -> bool {
     *n == 0
@@ -209,6 +249,9 @@ impl<M: Model> Scenario<M> {
                     });
                 }
             }
+        }
+        if let Some(c) = &self.continuation {
+            c.check(self.sweep.is_some())?;
         }
         let mut seen = Vec::new();
         for a in &axes {
