@@ -835,3 +835,90 @@ fn scenario_range_tables_and_lines_are_checked() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A grid that runs for a few seconds on one thread, into `dir`.
+fn long_grid(dir: &Path, count: u32, extra: &[&str]) -> Vec<String> {
+    let mut args: Vec<String> = [
+        "grid",
+        "--omega",
+        &format!("0.5:0.9:{count}"),
+        "--transient",
+        "100",
+        "--record",
+        "32",
+        "--threads",
+        "1",
+        "--quiet",
+        "--out",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    args.push(dir.to_str().unwrap().into());
+    args.extend(extra.iter().map(|s| s.to_string()));
+    args
+}
+
+fn spawn(args: &[String]) -> Child {
+    Command::new(BIN)
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+#[test]
+fn one_writer_per_directory() {
+    let dir = fresh("writers");
+    let a = spawn(&long_grid(&dir, 300, &[]));
+    let pid = a.id();
+    let t = Instant::now();
+    while !(dir.join("scenario.json").exists() && dir.join(".gearscan.lock").exists()) {
+        assert!(
+            t.elapsed() < Duration::from_secs(30),
+            "the run never set up"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    // While it runs: the same scan again, a resume of it, another scenario
+    // and a shard of it are refused, naming the running one.
+    for args in [
+        long_grid(&dir, 300, &[]),
+        long_grid(&dir, 300, &["--resume"]),
+        long_grid(&dir, 301, &[]),
+        long_grid(&dir, 300, &["--shard", "0/2"]),
+    ] {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let e = refused(&a);
+        assert!(e.contains(&format!("in use by gearscan pid {pid}")), "{e}");
+    }
+    let o = wait_at_most(a, Duration::from_secs(300), "the first run");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = stdout(&["status", dir.to_str().unwrap()]);
+    assert!(s.contains("complete"), "{s}");
+    // Two scenarios started together: one claims the directory, the other
+    // is refused in one line, and what is there is the winner's alone.
+    let race = fresh("race");
+    let (b, c) = (
+        spawn(&long_grid(&race, 40, &[])),
+        spawn(&long_grid(&race, 41, &[])),
+    );
+    let outs = [
+        wait_at_most(b, Duration::from_secs(300), "b"),
+        wait_at_most(c, Duration::from_secs(300), "c"),
+    ];
+    let won: Vec<bool> = outs.iter().map(|o| o.status.success()).collect();
+    assert_eq!(won.iter().filter(|w| **w).count(), 1, "{won:?}");
+    let lost = &outs[won.iter().position(|w| !w).unwrap()];
+    assert_eq!(lost.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&lost.stderr);
+    assert_eq!(e.trim().lines().count(), 1, "{e}");
+    let winner = if won[0] { 40 } else { 41 };
+    let s = stdout(&["status", race.to_str().unwrap()]);
+    assert!(s.contains("complete"), "{s}");
+    let cases = read_table(&race, "cases").unwrap();
+    assert_eq!(cases[0].values.len(), winner);
+    std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::remove_dir_all(&race).unwrap();
+}

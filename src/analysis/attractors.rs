@@ -170,7 +170,7 @@ pub fn reduce_orbit(orbit: &[(f64, f64)], tol: f64) -> &[(f64, f64)] {
     let lim = tol * orbit_scale(orbit);
     let close = |p: (f64, f64), q: (f64, f64)| (p.0 - q.0).abs() <= lim && (p.1 - q.1).abs() <= lim;
     (1..n)
-        .filter(|d| n % d == 0)
+        .filter(|d| n.is_multiple_of(*d))
         .find(|&d| (0..n).all(|i| close(orbit[i], orbit[(i + d) % n])))
         .map_or(orbit, |d| &orbit[n - d..])
 }

@@ -206,10 +206,10 @@ fn set_value<M: Model>(s: &mut Scenario<M>, name: &str, v: Option<f64>) -> Resul
 
 /// Refuse the gear's own axis flags (`--fp`, `--a`) for other models.
 fn gear_axes(s: &AnyScenario, flags: [(&str, bool); 2]) -> Result<()> {
-    if !matches!(s, AnyScenario::Gear(_)) {
-        if let Some((flag, _)) = flags.iter().find(|f| f.1) {
-            return Err(gear_flag(flag, s.model_name()));
-        }
+    if !matches!(s, AnyScenario::Gear(_))
+        && let Some((flag, _)) = flags.iter().find(|f| f.1)
+    {
+        return Err(gear_flag(flag, s.model_name()));
     }
     Ok(())
 }

@@ -37,10 +37,6 @@ pub const TABLE_DIRS: [&str; 7] = [
 /// The folder `gearscan plot DIR` writes its figures into.
 pub const PLOTS_DIR: &str = "plots";
 
-/// How long a run waits for another gearscan that is setting up the same
-/// directory at this moment (its `scenario.json` still a temporary).
-const SETUP_WAIT: std::time::Duration = std::time::Duration::from_secs(10);
-
 /// A stable fingerprint of a scenario: FNV-1a (64 bit) of its JSON.
 pub fn fingerprint<M: Model>(s: &Scenario<M>) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -141,10 +137,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     f.sync_all().map_err(fail)?;
     drop(f);
     fs::rename(&tmp, path).map_err(fail)?;
-    if let Some(dir) = path.parent() {
-        if let Ok(d) = fs::File::open(dir) {
-            let _ = d.sync_all();
-        }
+    if let Some(dir) = path.parent()
+        && let Ok(d) = fs::File::open(dir)
+    {
+        let _ = d.sync_all();
     }
     Ok(())
 }
@@ -211,6 +207,8 @@ pub struct ScanDir {
     /// Chunks finished by any shard before this run.
     pub finished: BTreeSet<usize>,
     manifest: Manifest,
+    /// Held for the run: no other writer of this directory (or shard).
+    _lock: crate::io::lock::DirLock,
 }
 
 /// The names in `dir` (`None`: it does not exist).
@@ -230,34 +228,51 @@ fn entries(dir: &Path) -> Result<Option<Vec<String>>> {
 }
 
 /// True when a new scan may claim `dir`: it is missing or has no entries at
-/// all (hidden ones such as `.git/` count). A directory holding nothing but
-/// the temporary `scenario.json` of another gearscan setting it up at this
-/// moment (a shard started together with this one) is waited for; such
-/// temporaries of dead processes are removed.
+/// all (hidden ones such as `.git/` count) but gearscan's lock files and
+/// temporaries (of a writer setting the directory up at this moment, or,
+/// cleaned here, of dead ones).
 fn claimable(dir: &Path) -> Result<bool> {
-    let deadline = std::time::Instant::now() + SETUP_WAIT;
-    loop {
-        let Some(names) = entries(dir)? else {
-            return Ok(true);
-        };
-        if names.is_empty() {
-            return Ok(true);
+    temp::clean_stale(dir);
+    let Some(names) = entries(dir)? else {
+        return Ok(true);
+    };
+    Ok(names
+        .iter()
+        .all(|n| crate::io::lock::is_lock_file(n) || temp::parse(n).is_some()))
+}
+
+/// Claim `dir` for the scan `typed`: write its `scenario.json` unless one
+/// is there, never replacing one (two shards setting up together both
+/// claim, one wins, the other then checks it matches). False if another
+/// writer's `scenario.json` was there first.
+fn claim<S: Serialize>(dir: &Path, typed: &S) -> Result<bool> {
+    let path = dir.join(SCENARIO_FILE);
+    let fail = |e: std::io::Error| Error::OutputDir {
+        path: dir.into(),
+        why: format!("is not writable: {e}"),
+    };
+    let tmp = temp::path_for(&path);
+    let mut f = fs::File::create(&tmp).map_err(fail)?;
+    f.write_all(
+        serde_json::to_string_pretty(typed)
+            .expect("serializes")
+            .as_bytes(),
+    )
+    .map_err(fail)?;
+    f.sync_all().map_err(fail)?;
+    drop(f);
+    // A hard link fails where the name exists: creation without replace.
+    let linked = fs::hard_link(&tmp, &path);
+    let _ = fs::remove_file(&tmp);
+    match linked {
+        Ok(()) => {
+            if let Ok(d) = fs::File::open(dir) {
+                let _ = d.sync_all();
+            }
+            Ok(true)
         }
-        let setting_up: Option<Vec<temp::Writer>> = names
-            .iter()
-            .map(|n| temp::parse(n).filter(|w| w.name == SCENARIO_FILE))
-            .collect();
-        let Some(writers) = setting_up else {
-            return Ok(false);
-        };
-        if writers.iter().all(temp::Writer::is_stale) {
-            temp::clean_stale(dir);
-            continue;
-        }
-        if std::time::Instant::now() >= deadline {
-            return Ok(false);
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(false),
+        Err(e) => Err(fail(e)),
     }
 }
 
@@ -273,7 +288,10 @@ fn is_scan_file(name: &str) -> bool {
                 .iter()
                 .all(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
         });
-    name == SCENARIO_FILE || manifest || temp::parse(name).is_some()
+    name == SCENARIO_FILE
+        || manifest
+        || crate::io::lock::is_lock_file(name)
+        || temp::parse(name).is_some()
 }
 
 /// True when `name` in table folder of a scan is a chunk file or a
@@ -353,16 +371,30 @@ impl ScanDir {
             shards: mode.shards,
             finished: BTreeSet::new(),
         };
-        if claimable(dir)? {
-            fs::create_dir_all(dir).map_err(|e| refuse(format!("cannot be created: {e}")))?;
-            write_atomic(
-                &dir.join(SCENARIO_FILE),
-                serde_json::to_string_pretty(&typed)
-                    .expect("serializes")
-                    .as_bytes(),
-            )
-            .map_err(|e| refuse(format!("is not writable: {e}")))?;
-        } else {
+        let foreign = |f: PathBuf| {
+            refuse(format!(
+                "holds {}, which gearscan did not write; move it away or choose a new --out",
+                crate::error::escape_controls(&f.display().to_string())
+            ))
+        };
+        // Touch nothing (not even with a lock file) in a directory that is
+        // neither claimable nor a scan of gearscan's files alone.
+        if !claimable(dir)? {
+            if !dir.join(SCENARIO_FILE).exists() {
+                return Err(refuse(
+                    "exists, is not empty and holds no gearscan scan; choose a new --out".into(),
+                ));
+            }
+            if let Some(f) = foreign_entry(dir)? {
+                return Err(foreign(f));
+            }
+        }
+        fs::create_dir_all(dir).map_err(|e| refuse(format!("cannot be created: {e}")))?;
+        let lock = crate::io::lock::lock(dir, mode.shard, mode.shards)?;
+        // Under the lock: claim a directory still empty, or join the scan
+        // another writer claimed first.
+        let new = !dir.join(SCENARIO_FILE).exists() && claimable(dir)? && claim(dir, &typed)?;
+        if !new {
             let Some(old) = read_info(dir)? else {
                 return Err(refuse(
                     "exists, is not empty and holds no gearscan scan; choose a new --out".into(),
@@ -382,10 +414,7 @@ impl ScanDir {
                 )));
             }
             if let Some(f) = foreign_entry(dir)? {
-                return Err(refuse(format!(
-                    "holds {}, which gearscan did not write; move it away or choose a new --out",
-                    crate::error::escape_controls(&f.display().to_string())
-                )));
+                return Err(foreign(f));
             }
             let manifests = read_manifests(dir)?;
             for m in &manifests {
@@ -422,6 +451,7 @@ impl ScanDir {
             info,
             finished,
             manifest: own,
+            _lock: lock,
         })
     }
 

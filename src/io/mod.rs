@@ -1,7 +1,8 @@
 //! Input and output: scenario files and presets, the Parquet tables and the
-//! manifest of a result directory, and the temporaries every file is
-//! written under.
+//! manifest of a result directory, the lock of its writer, and the
+//! temporaries every file is written under.
 
+pub mod lock;
 pub mod manifest;
 pub mod parquet;
 #[cfg(test)]

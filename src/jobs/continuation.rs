@@ -162,7 +162,7 @@ fn covered<P: Named>(seed: &Seed<P>, c: &Continued<P>, param: &str) -> bool {
     let n = seed.orbit.len() as u32;
     c.points.windows(2).any(|w| {
         let (a, b) = (&w[0], &w[1]);
-        if a.branch != b.branch || n % a.period != 0 || key(&a.params, param) != k {
+        if a.branch != b.branch || !n.is_multiple_of(a.period) || key(&a.params, param) != k {
             return false;
         }
         let (va, vb) = (

@@ -38,7 +38,7 @@ impl ChainId {
     }
     /// True for an up-sweep.
     pub fn is_up(self) -> bool {
-        self.0 % 2 == 0
+        self.0.is_multiple_of(2)
     }
     /// "up" or "down".
     pub fn direction(self) -> &'static str {

@@ -240,14 +240,14 @@ impl<M: Model> Scenario<M> {
                 range: sw.omega,
             });
             axes.extend(sw.line.clone());
-            if let Some(w) = sw.refine {
-                if !(w.is_finite() && w > 0.0) {
-                    return Err(Error::InvalidValue {
-                        name: "refine".into(),
-                        value: w.to_string(),
-                        why: "the refinement width must be a number > 0".into(),
-                    });
-                }
+            if let Some(w) = sw.refine
+                && !(w.is_finite() && w > 0.0)
+            {
+                return Err(Error::InvalidValue {
+                    name: "refine".into(),
+                    value: w.to_string(),
+                    why: "the refinement width must be a number > 0".into(),
+                });
             }
         }
         if let Some(c) = &self.continuation {
@@ -461,10 +461,10 @@ pub fn validate_settings(s: &Settings) -> Result<()> {
         return bad("record", "0".into(), "at least one period must be recorded");
     }
     for (name, p) in [("transient", s.transient), ("record", s.record)] {
-        if let Periods::Fixed(n) = p {
-            if n > 10_000_000 {
-                return bad(name, n.to_string(), "at most 1e7 periods");
-            }
+        if let Periods::Fixed(n) = p
+            && n > 10_000_000
+        {
+            return bad(name, n.to_string(), "at most 1e7 periods");
         }
     }
     if s.max_period == 0 || s.max_period > 1000 {

@@ -194,14 +194,14 @@ pub fn figures(r: &Results, s: &Sweep, figs: &mut Figs) -> Result<()> {
                 } else {
                     let mut entries: Vec<Entry> = Vec::new();
                     for (_, _, cell) in &cells {
-                        if let Cell::Cat(text, color) = cell {
-                            if !entries.iter().any(|e| &e.text == text) {
-                                entries.push(Entry {
-                                    color: *color,
-                                    text: text.clone(),
-                                    filled: true,
-                                });
-                            }
+                        if let Cell::Cat(text, color) = cell
+                            && !entries.iter().any(|e| &e.text == text)
+                        {
+                            entries.push(Entry {
+                                color: *color,
+                                text: text.clone(),
+                                filled: true,
+                            });
                         }
                     }
                     // Legend order: the category tables' (or period) order.

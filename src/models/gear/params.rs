@@ -163,12 +163,12 @@ impl Params {
     fn parse_harmonic(name: &str) -> Option<(usize, bool, usize)> {
         for (f, (amp, ph)) in FAMILIES.iter().enumerate() {
             for (prefix, is_amp) in [(amp, true), (ph, false)] {
-                if let Some(rest) = name.strip_prefix(prefix) {
-                    if let Ok(j) = rest.parse::<usize>() {
-                        if (1..=64).contains(&j) && !rest.starts_with('0') {
-                            return Some((f, is_amp, j));
-                        }
-                    }
+                if let Some(rest) = name.strip_prefix(prefix)
+                    && let Ok(j) = rest.parse::<usize>()
+                    && (1..=64).contains(&j)
+                    && !rest.starts_with('0')
+                {
+                    return Some((f, is_amp, j));
                 }
             }
         }
