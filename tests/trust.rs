@@ -922,3 +922,74 @@ fn one_writer_per_directory() {
     std::fs::remove_dir_all(&dir).unwrap();
     std::fs::remove_dir_all(&race).unwrap();
 }
+
+#[test]
+fn damaged_chunks_are_found_by_verify_and_redone_by_resume() {
+    let (dir, reference) = (fresh("damage"), fresh("damage-ref"));
+    let grid = |d: &Path, extra: &[&str]| -> Vec<String> {
+        let mut a: Vec<String> = [
+            "grid",
+            "--omega",
+            "0.5:0.6:600",
+            "--transient",
+            "10",
+            "--record",
+            "16",
+            "--quiet",
+            "--out",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        a.push(d.to_str().unwrap().into());
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    run(&grid(&dir, &[]));
+    run(&grid(&reference, &[]));
+    let chunk = |t: &str, i: usize| dir.join(t).join(format!("chunk-{i:06}.parquet"));
+    // Truncated, one byte flipped (same size), and swapped for another.
+    let bytes = std::fs::read(chunk("cases", 0)).unwrap();
+    std::fs::write(chunk("cases", 0), &bytes[..bytes.len() / 2]).unwrap();
+    let mut bytes = std::fs::read(chunk("strobe", 1)).unwrap();
+    let mid = bytes.len() / 3;
+    bytes[mid] ^= 0x40;
+    std::fs::write(chunk("strobe", 1), &bytes).unwrap();
+    std::fs::copy(chunk("cases", 1), chunk("cases", 2)).unwrap();
+    let o = gearscan()
+        .args(["status", "--verify", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let text = String::from_utf8_lossy(&o.stdout);
+    for c in 0..3 {
+        assert!(text.contains(&format!("damaged: chunk {c}:")), "{text}");
+    }
+    assert!(text.contains("finished: 0 of 3"), "{text}");
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(e.trim().lines().count(), 1, "{e}");
+    let text = run(&grid(&dir, &["--resume"]));
+    for c in 0..3 {
+        assert!(
+            text.contains(&format!("redone, found damaged: chunk {c}:")),
+            "{text}"
+        );
+    }
+    let s = stdout(&["status", "--verify", dir.to_str().unwrap()]);
+    assert!(s.contains("complete"), "{s}");
+    crate::common::assert_same_tables(&dir, &reference, &["cases", "strobe"]);
+    // A directory another gearscan version started is resumed only when
+    // asked to.
+    let info = dir.join("scenario.json");
+    let text = std::fs::read_to_string(&info).unwrap();
+    let version = format!("\"gearscan\": \"{}\"", env!("CARGO_PKG_VERSION"));
+    assert!(text.contains(&version), "{text}");
+    std::fs::write(&info, text.replace(&version, "\"gearscan\": \"0.0.1\"")).unwrap();
+    let resume = grid(&dir, &["--resume"]);
+    let a: Vec<&str> = resume.iter().map(String::as_str).collect();
+    let e = refused(&a);
+    assert!(e.contains("0.0.1") && e.contains("--allow-version"), "{e}");
+    run(&grid(&dir, &["--resume", "--allow-version"]));
+    std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::remove_dir_all(&reference).unwrap();
+}

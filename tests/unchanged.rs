@@ -212,6 +212,13 @@ fn check(name: &str, args: &[&str], gear: bool) {
             if let Some(serde_json::Value::Object(info)) = files.get_mut("scenario.json") {
                 info.remove("gearscan");
             }
+            // The files' sums are newer than the reference; its manifests
+            // without them resume below.
+            for (name, v) in files.iter_mut() {
+                if let (true, serde_json::Value::Object(m)) = (name.starts_with("manifest-"), v) {
+                    m.remove("files");
+                }
+            }
         }
         assert!(a.contains_key("scenario.json"), "{what}: no scenario.json");
         assert_eq!(

@@ -233,6 +233,10 @@ pub struct RunFlags {
     /// Continue the run in its --out directory, skipping finished chunks.
     #[arg(long)]
     pub resume: bool,
+    /// With --resume: go on with a directory another gearscan version
+    /// started (its chunks then mix both versions' results).
+    #[arg(long)]
+    pub allow_version: bool,
     /// Run only shard I of N (chunks with id % N == I), e.g. --shard 3/8.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
@@ -277,6 +281,10 @@ impl RunFlags {
 pub struct StatusArgs {
     /// A scan's output directory.
     pub dir: PathBuf,
+    /// Check every finished chunk's files against the sizes, row counts
+    /// and checksums their manifest recorded; exit 2 on any damage.
+    #[arg(long)]
+    pub verify: bool,
 }
 
 /// Flags shared by `sweep` and `scan`.

@@ -44,7 +44,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
             let out = a.out.clone().unwrap_or_else(|| report::default_out("scan"));
             with_scenario!(&s, |s| write_run("scan", s, &out, a.case.threads, &a.run))
         }
-        Command::Status(a) => report::status(&a.dir),
+        Command::Status(a) => report::status(&a.dir, a.verify),
         Command::Presets(a) => report::presets(a.name.as_deref()),
         Command::Basin(a) => {
             let (s, spec) = a.scenario()?;
@@ -143,6 +143,7 @@ fn write_run<M: Model>(
         threads,
         resume: flags.resume,
         shard,
+        allow_version: flags.allow_version,
         stop: &STOP,
         progress: &|e| progress.report(e),
     };

@@ -328,6 +328,9 @@ pub fn outcome<M: Model>(
     out: &Path,
     shard: (usize, usize),
 ) {
+    for r in &o.redone {
+        println!("redone, found damaged: {}", escape_controls(r));
+    }
     if o.interrupted {
         println!(
             "chunks: {} written now, {} of {} finished",
@@ -370,8 +373,22 @@ pub fn outcome<M: Model>(
 
 /// `gearscan status DIR`; a directory with damaged manifests is reported
 /// and is an error (exit code 2).
-pub fn status(dir: &Path) -> anyhow::Result<()> {
-    let st = gearscan::io::manifest::status(dir)?;
+pub fn status(dir: &Path, verify: bool) -> anyhow::Result<()> {
+    let mut st = gearscan::io::manifest::status(dir)?;
+    if verify {
+        // Every finished chunk's files against its manifest's sums.
+        let bad: Vec<(usize, String)> = st
+            .finished
+            .iter()
+            .filter_map(|&c| {
+                gearscan::io::manifest::chunk_damage(dir, &st.manifests, c).map(|why| (c, why))
+            })
+            .collect();
+        for (c, why) in bad {
+            st.finished.remove(&c);
+            st.damage.push(format!("chunk {c}: {why}"));
+        }
+    }
     let total = st.info.chunks;
     println!(
         "scan `{}` (fingerprint {}), {} cases in {} chunks",
@@ -408,7 +425,7 @@ pub fn status(dir: &Path) -> anyhow::Result<()> {
         return Err(gearscan::error::Error::OutputDir {
             path: dir.into(),
             why: format!(
-                "is damaged: {} manifest(s) cannot be right (listed above, not counted)",
+                "is damaged: {} problem(s) listed above, not counted; `--resume` redoes damaged chunks",
                 st.damage.len()
             ),
         }

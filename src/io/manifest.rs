@@ -8,7 +8,7 @@
 //! and renamed into place, so after `kill -9` at any moment each file is
 //! either the old one or the new one.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -75,6 +75,87 @@ pub struct Manifest {
     pub shard: usize,
     pub shards: usize,
     pub finished: BTreeSet<usize>,
+    /// Every finished chunk's files as they were written (absent in the
+    /// manifests of older versions, whose chunks are only checked to exist).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub files: BTreeMap<usize, Vec<FileSum>>,
+}
+
+/// What a manifest knows of one file it lists: enough to tell it intact.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct FileSum {
+    /// Relative to the scan directory, e.g. `cases/chunk-000003.parquet`.
+    pub path: String,
+    pub bytes: u64,
+    pub rows: u64,
+    /// XXH3-64 of the file's bytes, in hex.
+    pub xxh3: String,
+}
+
+fn xxh3_hex(bytes: &[u8]) -> String {
+    format!("{:016x}", xxhash_rust::xxh3::xxh3_64(bytes))
+}
+
+impl FileSum {
+    /// The sum of `file` (inside `dir`) as it is now.
+    pub fn of(dir: &Path, file: &Path) -> Result<FileSum> {
+        let bytes = fs::read(file).map_err(|e| Error::Write {
+            path: file.into(),
+            why: format!("cannot be read back: {e}"),
+        })?;
+        let rel = file.strip_prefix(dir).unwrap_or(file);
+        Ok(FileSum {
+            path: rel.to_string_lossy().into_owned(),
+            bytes: bytes.len() as u64,
+            rows: crate::io::parquet::row_count(file)?,
+            xxh3: xxh3_hex(&bytes),
+        })
+    }
+
+    /// What is wrong with the file in `dir` against this sum, if anything.
+    pub fn check(&self, dir: &Path) -> Option<String> {
+        let path = dir.join(&self.path);
+        let Ok(bytes) = fs::read(&path) else {
+            return Some(format!("{} is missing", self.path));
+        };
+        if bytes.len() as u64 != self.bytes {
+            return Some(format!(
+                "{} has {} bytes, the manifest says {}",
+                self.path,
+                bytes.len(),
+                self.bytes
+            ));
+        }
+        if xxh3_hex(&bytes) != self.xxh3 {
+            return Some(format!("{} does not match its checksum", self.path));
+        }
+        match crate::io::parquet::row_count(&path) {
+            Ok(n) if n == self.rows => None,
+            Ok(n) => Some(format!(
+                "{} has {n} rows, the manifest says {}",
+                self.path, self.rows
+            )),
+            Err(_) => Some(format!("{} is not a readable Parquet file", self.path)),
+        }
+    }
+}
+
+/// What is wrong with chunk `id`'s files in `dir`, if anything, by the
+/// manifests that list it: intact if one of them lists sums its files
+/// match (a chunk redone by a later run matches its newer manifest); a
+/// chunk listed with no sums (an older manifest) is not checked here.
+pub fn chunk_damage(dir: &Path, manifests: &[Manifest], id: usize) -> Option<String> {
+    let sums: Vec<&Vec<FileSum>> = manifests.iter().filter_map(|m| m.files.get(&id)).collect();
+    let mut first = None;
+    for s in sums {
+        match s.iter().find_map(|f| f.check(dir)) {
+            None => return None,
+            Some(why) => {
+                first.get_or_insert(why);
+            }
+        }
+    }
+    first
 }
 
 impl Manifest {
@@ -197,6 +278,8 @@ pub struct Open {
     pub resume: bool,
     pub shard: usize,
     pub shards: usize,
+    /// Go on with a directory another gearscan version started.
+    pub allow_version: bool,
 }
 
 /// An output directory opened for one shard of one scan.
@@ -207,6 +290,8 @@ pub struct ScanDir {
     /// Chunks finished by any shard before this run.
     pub finished: BTreeSet<usize>,
     manifest: Manifest,
+    /// Every shard's manifest as it was when the directory was opened.
+    manifests: Vec<Manifest>,
     /// Held for the run: no other writer of this directory (or shard).
     _lock: crate::io::lock::DirLock,
 }
@@ -369,8 +454,9 @@ impl ScanDir {
             fingerprint: info.fingerprint.clone(),
             shard: mode.shard,
             shards: mode.shards,
-            finished: BTreeSet::new(),
+            ..Manifest::default()
         };
+        let mut manifests = Vec::new();
         let foreign = |f: PathBuf| {
             refuse(format!(
                 "holds {}, which gearscan did not write; move it away or choose a new --out",
@@ -416,7 +502,14 @@ impl ScanDir {
             if let Some(f) = foreign_entry(dir)? {
                 return Err(foreign(f));
             }
-            let manifests = read_manifests(dir)?;
+            if old.gearscan != info.gearscan && !mode.allow_version {
+                return Err(refuse(format!(
+                    "was started by gearscan {}, this is {}; add --allow-version to go on with it, or choose a new --out",
+                    crate::error::escape_controls(&old.gearscan),
+                    info.gearscan
+                )));
+            }
+            manifests = read_manifests(dir)?;
             for m in &manifests {
                 if m.fingerprint != info.fingerprint {
                     return Err(refuse(format!(
@@ -451,12 +544,25 @@ impl ScanDir {
             info,
             finished,
             manifest: own,
+            manifests,
             _lock: lock,
         })
     }
 
-    /// Record chunk `id` as finished (after its files are in place).
-    pub fn finish(&mut self, id: usize) -> Result<()> {
+    /// What is wrong with finished chunk `id`'s files, if anything
+    /// ([`chunk_damage`]).
+    pub fn damage(&self, id: usize) -> Option<String> {
+        chunk_damage(&self.dir, &self.manifests, id)
+    }
+
+    /// Record chunk `id` as finished with its `files` (in place, renamed),
+    /// whose sizes, rows and checksums the manifest keeps.
+    pub fn finish(&mut self, id: usize, files: &[PathBuf]) -> Result<()> {
+        let sums = files
+            .iter()
+            .map(|f| FileSum::of(&self.dir, f))
+            .collect::<Result<Vec<_>>>()?;
+        self.manifest.files.insert(id, sums);
         self.manifest.finished.insert(id);
         self.finished.insert(id);
         let path = manifest_path(&self.dir, self.manifest.shard, self.manifest.shards);

@@ -453,6 +453,20 @@ fn append(to: &mut Values, more: Values) -> std::result::Result<(), String> {
     Ok(())
 }
 
+/// The number of rows Parquet file `path` says it holds (from its footer:
+/// a truncated or foreign file is an error).
+pub fn row_count(path: &Path) -> Result<u64> {
+    let bad = |why: String| Error::Parse {
+        name: "parquet".into(),
+        text: path.display().to_string(),
+        why,
+    };
+    let file = File::open(path).map_err(|e| bad(format!("cannot open: {e}")))?;
+    let b = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
+        .map_err(|e| bad(e.to_string()))?;
+    Ok(b.metadata().file_metadata().num_rows().max(0) as u64)
+}
+
 /// The key-value metadata of the first file of table `table` in `dir` (such
 /// as `gearscan.scenario`, see [`Metadata::key_values`]), in file order.
 ///

@@ -54,6 +54,8 @@ pub struct RunOptions<'a> {
     pub resume: bool,
     /// This run's shard `(i, n)`: chunks with `id % n == i`.
     pub shard: (usize, usize),
+    /// Resume a directory another gearscan version started.
+    pub allow_version: bool,
     /// Set from outside (a signal) to stop at the next check.
     pub stop: &'a AtomicBool,
     pub progress: &'a (dyn Fn(Event) + Sync),
@@ -73,6 +75,8 @@ pub struct RunReport {
     pub chunks_total: usize,
     /// The run stopped early (`stop` was set).
     pub interrupted: bool,
+    /// Finished chunks found damaged and done again, one line each.
+    pub redone: Vec<String>,
 }
 
 /// The file part name of chunk `id`.
@@ -118,14 +122,29 @@ pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &RunOptions) -> Result<RunR
             resume: o.resume,
             shard,
             shards,
+            allow_version: o.allow_version,
         },
     )?;
     let mine: Vec<usize> = (0..chunks.len()).filter(|c| c % shards == shard).collect();
-    let todo: Vec<usize> = mine
-        .iter()
-        .copied()
-        .filter(|&c| !(sd.finished.contains(&c) && chunk_files_exist(dir, s, c)))
-        .collect();
+    // A finished chunk whose files are missing or damaged (truncated,
+    // changed, swapped) is done again, and said so.
+    let mut redone = Vec::new();
+    let mut todo: Vec<usize> = Vec::new();
+    for &c in &mine {
+        let why = if sd.finished.contains(&c) {
+            sd.damage(c).or_else(|| {
+                (!chunk_files_exist(dir, s, c)).then(|| "a table's file is missing".to_string())
+            })
+        } else {
+            None
+        };
+        if let Some(why) = &why {
+            redone.push(format!("chunk {c}: {why}"));
+        }
+        if why.is_some() || !sd.finished.contains(&c) {
+            todo.push(c);
+        }
+    }
     // A killed run's temporaries were cleaned when the directory was opened
     // (those of dead processes only: [`crate::io::temp`]).
     let lines = plan::sweep_lines(s);
@@ -160,6 +179,7 @@ pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &RunOptions) -> Result<RunR
     let target = 2 * threads * WIDTH;
     let mut out = RunReport {
         chunks_total: chunks.len(),
+        redone,
         ..RunReport::default()
     };
     let mut next = 0;
@@ -306,7 +326,7 @@ fn write_sweep_wave<M: Model>(
     for (k, (&c, piece)) in wave.iter().zip(pieces).enumerate() {
         let orbit = orbits.as_ref().map(|v| &v[k]);
         let files = jobs::write_sweep_part(&sd.dir, &part(c), s, &piece, orbit)?;
-        sd.finish(c)?;
+        sd.finish(c, &files)?;
         piece.records.iter().for_each(|x| out.summary.add(x));
         out.summary.starts += piece.starts.len();
         out.summary.files.extend(files);
@@ -344,7 +364,7 @@ fn write_grid_wave<M: Model>(
             keep.iter().map(|&i| found[i].clone()).collect()
         };
         let files = jobs::write_grid_part(&sd.dir, &part(c), s, &mine, &mine_found)?;
-        sd.finish(c)?;
+        sd.finish(c, &files)?;
         mine.iter().for_each(|x| out.summary.add(x));
         out.summary.starts += mine_found.iter().map(|f| f.starts.len()).sum::<usize>();
         out.summary.files.extend(files);
