@@ -993,3 +993,98 @@ fn damaged_chunks_are_found_by_verify_and_redone_by_resume() {
     std::fs::remove_dir_all(&dir).unwrap();
     std::fs::remove_dir_all(&reference).unwrap();
 }
+
+/// Syscalls at which the fault-injection test kills a run: every file a run
+/// writes is synced, then renamed (or linked) into place.
+const FAULT_CALLS: [&str; 4] = ["fsync", "rename", "linkat", "renameat"];
+
+#[test]
+fn a_run_killed_at_any_rename_or_fsync_resumes_to_the_same_tables() {
+    assert!(
+        Command::new("strace").arg("-V").output().is_ok(),
+        "strace is needed (scripts/setup.sh installs it)"
+    );
+    let (reference, log) = (fresh("faults-ref"), fresh("faults.log"));
+    let grid = |d: &Path, extra: &[&str]| -> Vec<String> {
+        let mut a: Vec<String> = [
+            "grid",
+            "--omega",
+            "0.5:0.6:600",
+            "--transient",
+            "10",
+            "--record",
+            "16",
+            "--quiet",
+            "--out",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        a.push(d.to_str().unwrap().into());
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    // Count the calls of an uninterrupted run.
+    let o = Command::new("strace")
+        .args(["-f", "-qq", "-o"])
+        .arg(&log)
+        .arg(format!("-etrace={}", FAULT_CALLS.join(",")))
+        .arg(BIN)
+        .args(grid(&reference, &[]))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&log).unwrap();
+    let count = |call: &str| {
+        text.lines()
+            .filter(|l| {
+                !l.contains("resumed")
+                    && l.split_whitespace()
+                        .nth(1)
+                        .is_some_and(|c| c.starts_with(&format!("{call}(")))
+            })
+            .count()
+    };
+    let mut kills = 0;
+    for call in FAULT_CALLS {
+        for when in 1..=count(call) {
+            let dir = fresh("faults");
+            let o = Command::new("strace")
+                .args(["-f", "-qq", "-o", "/dev/null"])
+                .arg(format!("-einject={call}:signal=KILL:when={when}"))
+                .arg(BIN)
+                .args(grid(&dir, &[]))
+                .output()
+                .unwrap();
+            // strace reports the tracee's death by its signal.
+            assert!(
+                !o.status.success(),
+                "{call} #{when}: the run was not killed"
+            );
+            kills += 1;
+            let what = format!("killed at {call} #{when}");
+            let resume = if dir.join("scenario.json").exists() {
+                grid(&dir, &["--resume"])
+            } else {
+                grid(&dir, &[])
+            };
+            let a: Vec<&str> = resume.iter().map(String::as_str).collect();
+            let text = stdout(&a);
+            assert!(text.contains("3 of 3 finished"), "{what}: {text}");
+            let s = stdout(&["status", "--verify", dir.to_str().unwrap()]);
+            assert!(s.contains("complete"), "{what}: {s}");
+            crate::common::assert_same_tables(&dir, &reference, &["cases", "strobe"]);
+            for sub in ["", "cases", "strobe"] {
+                let left = names(&dir.join(sub));
+                assert!(
+                    !left.iter().any(|n| n.ends_with(".tmp")),
+                    "{what}: {left:?}"
+                );
+            }
+            std::fs::remove_dir_all(&dir).unwrap();
+        }
+    }
+    assert!(kills >= 20, "only {kills} calls to kill at");
+    std::fs::remove_dir_all(&reference).unwrap();
+    std::fs::remove_file(&log).unwrap();
+}
