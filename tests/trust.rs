@@ -51,10 +51,20 @@ fn names(dir: &Path) -> Vec<String> {
 
 /// A small grid (two cases, one chunk) written into `dir`.
 fn small_grid(dir: &Path, extra: &[&str]) -> Vec<String> {
+    grid_of("0.5:0.6:2", dir, extra)
+}
+
+/// A grid of 600 short cases in three chunks, written into `dir`.
+fn three_chunks(dir: &Path, extra: &[&str]) -> Vec<String> {
+    grid_of("0.5:0.6:600", dir, extra)
+}
+
+/// A grid over ω = `omega` (start:stop:count) of short cases into `dir`.
+fn grid_of(omega: &str, dir: &Path, extra: &[&str]) -> Vec<String> {
     let mut args: Vec<String> = [
         "grid",
         "--omega",
-        "0.5:0.6:2",
+        omega,
         "--transient",
         "10",
         "--record",
@@ -926,25 +936,7 @@ fn one_writer_per_directory() {
 #[test]
 fn damaged_chunks_are_found_by_verify_and_redone_by_resume() {
     let (dir, reference) = (fresh("damage"), fresh("damage-ref"));
-    let grid = |d: &Path, extra: &[&str]| -> Vec<String> {
-        let mut a: Vec<String> = [
-            "grid",
-            "--omega",
-            "0.5:0.6:600",
-            "--transient",
-            "10",
-            "--record",
-            "16",
-            "--quiet",
-            "--out",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        a.push(d.to_str().unwrap().into());
-        a.extend(extra.iter().map(|s| s.to_string()));
-        a
-    };
+    let grid = three_chunks;
     run(&grid(&dir, &[]));
     run(&grid(&reference, &[]));
     let chunk = |t: &str, i: usize| dir.join(t).join(format!("chunk-{i:06}.parquet"));
@@ -1005,25 +997,7 @@ fn a_run_killed_at_any_rename_or_fsync_resumes_to_the_same_tables() {
         "strace is needed (scripts/setup.sh installs it)"
     );
     let (reference, log) = (fresh("faults-ref"), fresh("faults.log"));
-    let grid = |d: &Path, extra: &[&str]| -> Vec<String> {
-        let mut a: Vec<String> = [
-            "grid",
-            "--omega",
-            "0.5:0.6:600",
-            "--transient",
-            "10",
-            "--record",
-            "16",
-            "--quiet",
-            "--out",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        a.push(d.to_str().unwrap().into());
-        a.extend(extra.iter().map(|s| s.to_string()));
-        a
-    };
+    let grid = three_chunks;
     // Count the calls of an uninterrupted run.
     let o = Command::new("strace")
         .args(["-f", "-qq", "-o"])
