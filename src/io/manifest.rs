@@ -314,16 +314,20 @@ fn entries(dir: &Path) -> Result<Option<Vec<String>>> {
 
 /// True when a new scan may claim `dir`: it is missing or has no entries at
 /// all (hidden ones such as `.git/` count) but gearscan's lock files and
-/// temporaries (of a writer setting the directory up at this moment, or,
-/// cleaned here, of dead ones).
+/// temporary `scenario.json`s (of a writer setting the directory up at this
+/// moment, or, cleaned here, of dead ones). Nothing is removed from a
+/// directory holding anything else.
 fn claimable(dir: &Path) -> Result<bool> {
-    temp::clean_stale(dir);
     let Some(names) = entries(dir)? else {
         return Ok(true);
     };
-    Ok(names
-        .iter()
-        .all(|n| crate::io::lock::is_lock_file(n) || temp::parse(n).is_some()))
+    let ours = names.iter().all(|n| {
+        crate::io::lock::is_lock_file(n) || temp::parse(n).is_some_and(|w| w.name == SCENARIO_FILE)
+    });
+    if ours {
+        temp::clean_stale(dir);
+    }
+    Ok(ours)
 }
 
 /// Claim `dir` for the scan `typed`: write its `scenario.json` unless one
