@@ -312,7 +312,7 @@ fn chart(
         .margin(8)
         .x_label_area_size((f.label * 2.8) as u32)
         .y_label_area_size((f.label * 3.6) as u32)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
+        .build_cartesian_2d(draw::axis(x0, x1), draw::axis(y0, y1))?;
     c.configure_mesh()
         .x_desc(xlabel.as_str())
         .y_desc(draw::X_RMS)
