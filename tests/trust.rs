@@ -61,21 +61,22 @@ fn three_chunks(dir: &Path, extra: &[&str]) -> Vec<String> {
 
 /// A grid over ω = `omega` (start:stop:count) of short cases into `dir`.
 fn grid_of(omega: &str, dir: &Path, extra: &[&str]) -> Vec<String> {
-    let mut args: Vec<String> = [
-        "grid",
-        "--omega",
-        omega,
-        "--transient",
-        "10",
-        "--record",
-        "16",
-        "--quiet",
-        "--out",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    args.push(dir.to_str().unwrap().into());
+    grid_args(
+        &["--omega", omega, "--transient", "10", "--record", "16"],
+        dir,
+        extra,
+    )
+}
+
+/// `gearscan grid FLAGS --quiet --out DIR EXTRA`.
+fn grid_args(flags: &[&str], dir: &Path, extra: &[&str]) -> Vec<String> {
+    let mut args = vec!["grid".to_string()];
+    args.extend(flags.iter().map(|s| s.to_string()));
+    args.extend([
+        "--quiet".into(),
+        "--out".into(),
+        dir.to_str().unwrap().into(),
+    ]);
     args.extend(extra.iter().map(|s| s.to_string()));
     args
 }
@@ -848,25 +849,18 @@ fn scenario_range_tables_and_lines_are_checked() {
 
 /// A grid that runs for a few seconds on one thread, into `dir`.
 fn long_grid(dir: &Path, count: u32, extra: &[&str]) -> Vec<String> {
-    let mut args: Vec<String> = [
-        "grid",
+    let omega = format!("0.5:0.9:{count}");
+    let flags = [
         "--omega",
-        &format!("0.5:0.9:{count}"),
+        &omega,
         "--transient",
         "100",
         "--record",
         "32",
         "--threads",
         "1",
-        "--quiet",
-        "--out",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    args.push(dir.to_str().unwrap().into());
-    args.extend(extra.iter().map(|s| s.to_string()));
-    args
+    ];
+    grid_args(&flags, dir, extra)
 }
 
 fn spawn(args: &[String]) -> Child {

@@ -11,8 +11,6 @@ use crate::engine::batch::{self, Chain};
 use crate::engine::record::{CaseRecord, Class, Status};
 use crate::error::{Error, Result};
 use crate::io::parquet::{prepare_output_dir, read_table};
-#[cfg(any())]
-use crate::io::schema::{bifurcations, branches};
 use crate::io::schema::{bifurcations, branches, cases, strobe};
 use crate::io::table::{Column, Metadata, Values};
 use crate::jobs::{metadata, model};
