@@ -114,6 +114,7 @@ REQUIRED = {
         "omega_lo": "float",
         "omega_hi": "float",
         "points": "uint",
+        "confirmed": "bool",
     },
     "starts": {
         "start": "uint",

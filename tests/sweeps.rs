@@ -115,6 +115,10 @@ fn duffing_hysteresis_matches_harmonic_balance() {
         w.up.x_rms > 2.0 * w.down.x_rms,
         "the up-sweep holds the resonant branch"
     );
+    assert!(
+        w.confirmed,
+        "two periodic orbits stay apart when observed again"
+    );
 }
 
 #[test]
@@ -173,6 +177,7 @@ fn starts_find_the_hysteresis_window_from_one_sweep() {
     );
     let (big, small) = (w.up.x_rms.max(w.down.x_rms), w.up.x_rms.min(w.down.x_rms));
     assert!(big > 2.0 * small, "two branches: {w:?}");
+    assert!(w.confirmed, "{w:?}");
     // Each start row knows its point and label.
     assert!(
         r.starts
@@ -419,4 +424,84 @@ fn reference_sweep_paper_preset() {
 fn reference_sweep_light_load() {
     // The reference's light load is mean load 0.3 exactly: f_p = 0.3 / 1.75.
     check_reference("paper_light_fp0.171.csv", 0.3 / 1.75);
+}
+
+/// Windows are confirmed by observing both states again, from end states
+/// of the default scan's sweeps: a chaotic attractor seen twice
+/// (f_p = 0.141, ω = 0.992), transient chaos that falls onto the period-2
+/// orbit (0.141, 0.998), and a slow transient read as quasi-periodic beside
+/// the period-12 orbit it reaches (0.141, 0.87) are not windows; the
+/// chaotic attractor beside the period-9 orbit (0.161, 0.898) is. (Each
+/// verdict was checked by 3,000 + 400 periods from both states.)
+#[test]
+fn windows_are_confirmed_by_observing_both_states_again() {
+    use gearscan::analysis::windows::confirm;
+    use std::sync::atomic::AtomicBool;
+    // (f_p, ω, up-sweep end state, down-sweep end state, a window).
+    type State = (f64, f64);
+    let cases: [(f64, f64, State, State, bool); 4] = [
+        (
+            0.141,
+            0.992,
+            (-2.0130660133436193, 0.7696114789816166),
+            (0.2284343179431212, 0.2904699373730904),
+            false,
+        ),
+        (
+            0.141,
+            0.998,
+            (-1.9345282194497124, 0.7531622967828457),
+            (1.0434799462625033, 0.25452095649990525),
+            false,
+        ),
+        (
+            0.141,
+            0.87,
+            (-1.4065105325349303, -0.018162129849118223),
+            (-1.4065251026523216, -0.018157088635398305),
+            false,
+        ),
+        (
+            0.161,
+            0.898,
+            (-1.2404435491544346, -0.06672648993883612),
+            (-0.8297974813885715, -0.031189059374945816),
+            true,
+        ),
+    ];
+    let points: Vec<Params> = cases
+        .iter()
+        .map(|&(f_p, omega, ..)| {
+            crate::common::params("paper-light", &[("f_p", f_p), ("omega", omega)])
+        })
+        .collect();
+    let gear = Gear::new(Form::Relative, Ste::Sine, &points);
+    // Each state as a record one period on, where `confirm` starts from.
+    let chains: Vec<_> = cases
+        .iter()
+        .zip(&points)
+        .enumerate()
+        .flat_map(|(i, (c, p))| {
+            [
+                crate::common::single(2 * i as u64, p.clone(), Some(c.2)),
+                crate::common::single(2 * i as u64 + 1, p.clone(), Some(c.3)),
+            ]
+        })
+        .collect();
+    let records = gearscan::engine::batch::collect::<gearscan::lanes::Wide, _>(
+        &gear,
+        &crate::common::settings(0, 1),
+        &chains,
+        0,
+    );
+    let pairs: Vec<_> = records.chunks(2).map(|r| (&r[0], &r[1])).collect();
+    let stop = AtomicBool::new(false);
+    let got = confirm(&gear, &Settings::default(), &pairs, 0, &stop).expect("not stopped");
+    let want: Vec<bool> = cases.iter().map(|c| c.4).collect();
+    assert_eq!(got, want);
+    // Independent of the thread count.
+    assert_eq!(
+        confirm(&gear, &Settings::default(), &pairs, 1, &stop),
+        Some(want)
+    );
 }

@@ -210,6 +210,48 @@ pub fn centroid_distance(a: &[(f64, f64)], b: &[(f64, f64)]) -> f64 {
     if r.is_finite() { r } else { f64::INFINITY }
 }
 
+/// Largest relative distance from a periodic orbit at which the last
+/// samples of a non-periodic record count as on it ([`approaches`]): the
+/// tolerance of attractor comparison.
+pub const ON_ORBIT: f64 = 1e-3;
+
+/// Largest relative distance from a periodic orbit at which the last
+/// samples of a non-periodic record, still shrinking towards it, count as a
+/// transient converging onto it ([`approaches`]).
+pub const NEAR_ORBIT: f64 = 0.05;
+
+/// Whether a non-periodic record's strobe samples are a transient settling
+/// onto the periodic strobe orbit `orbit` (one period) rather than another
+/// attractor: a case still converging along a weakly damped direction
+/// (|λ₁| near the quasi-periodic threshold, next to a bifurcation), whose
+/// samples never repeat to the period tolerance within the record.
+///
+/// With d_k the distance of sample k from the nearest orbit point (max-norm,
+/// relative to [`orbit_scale`] of both), `head` and `tail` the largest d_k
+/// over the first and the last quarter of the samples: true iff
+/// `tail ≤ ON_ORBIT`, or `tail ≤ NEAR_ORBIT` and `tail ≤ head / 2` (still
+/// approaching). Fewer than 4 samples, an empty orbit or a non-finite
+/// coordinate: false. A chaotic attractor beside the orbit keeps samples
+/// far from it all along its record, so it is never taken for a transient.
+pub fn approaches(samples: &[(f64, f64)], orbit: &[(f64, f64)]) -> bool {
+    let finite = |s: &[(f64, f64)]| s.iter().all(|(x, v)| x.is_finite() && v.is_finite());
+    if samples.len() < 4 || orbit.is_empty() || !finite(samples) || !finite(orbit) {
+        return false;
+    }
+    let scale = orbit_scale(samples).max(orbit_scale(orbit));
+    let d = |&(x, v): &(f64, f64)| {
+        orbit
+            .iter()
+            .map(|o| (x - o.0).abs().max((v - o.1).abs()))
+            .fold(f64::INFINITY, f64::min)
+            / scale
+    };
+    let q = samples.len() / 4;
+    let worst = |s: &[(f64, f64)]| s.iter().map(d).fold(0.0, f64::max);
+    let (head, tail) = (worst(&samples[..q]), worst(&samples[samples.len() - q..]));
+    tail <= ON_ORBIT || (tail <= NEAR_ORBIT && tail <= 0.5 * head)
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
@@ -394,5 +436,31 @@ pub(crate) mod tests {
         assert!(same_attractor(&d1, &d2, 1e-3));
         assert!(!same_attractor(&a, &d1, 1e-3));
         assert!(!same_attractor(&d1, &s, 1e-3));
+    }
+
+    #[test]
+    fn transients_approach_an_orbit_and_clouds_do_not() {
+        let orbit = [(1.0, 0.5), (-1.0, -0.5)];
+        // Alternating about the period-2 orbit, the deviation halving every
+        // 10 samples: approaching. Held at 2 %: not (still 2 % off).
+        let settle = |k: usize, d: f64| {
+            let (x, v) = orbit[k % 2];
+            (x + d, v - d)
+        };
+        let shrinking: Vec<_> = (0..100)
+            .map(|k| settle(k, 0.04 * 0.5f64.powf(k as f64 / 10.0)))
+            .collect();
+        assert!(approaches(&shrinking, &orbit));
+        let held: Vec<_> = (0..100).map(|k| settle(k, 0.02)).collect();
+        assert!(!approaches(&held, &orbit));
+        let on: Vec<_> = (0..100).map(|k| settle(k, 1e-4)).collect();
+        assert!(approaches(&on, &orbit));
+        // A cloud spread over the orbit's region never approaches it.
+        let cloud: Vec<_> = (0..100)
+            .map(|k| ((k as f64 * 0.7).sin(), 0.5 * (k as f64 * 1.3).cos()))
+            .collect();
+        assert!(!approaches(&cloud, &orbit));
+        assert!(!approaches(&shrinking[..3], &orbit));
+        assert!(!approaches(&shrinking, &[]));
     }
 }

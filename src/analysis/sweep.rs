@@ -8,7 +8,7 @@
 //! in lanes; a chain's id is `2·line + 0` (up) or `2·line + 1` (down).
 
 use crate::analysis::jumps::{Change, JumpTol, find_jumps, same_branch};
-use crate::analysis::windows::find_windows;
+use crate::analysis::windows::{CasePair, confirm, find_windows, probes};
 use crate::engine::oscillator::Oscillator;
 use crate::engine::record::{CaseRecord, Class, Regime, Status};
 use crate::lanes::Wide;
@@ -93,6 +93,12 @@ pub struct WindowRow {
     pub omega_mid: f64,
     pub up: Side,
     pub down: Side,
+    /// Distinct attractors when observed again over a longer record
+    /// ([`confirm`]): true at one of the window's re-observed points (every
+    /// point of a short window, else its ends and middle; for "starts" its
+    /// middle). False: the same attractor seen twice, or a transient that
+    /// had not settled; summaries and plots count confirmed windows only.
+    pub confirmed: bool,
 }
 
 /// Everything a sweep map produced.
@@ -202,6 +208,8 @@ pub fn analyse<M: Oscillator>(
         })
         .collect();
     let mut windows = Vec::new();
+    // Per window, the (up, down) pairs its confirmation observes again.
+    let mut checks: Vec<Vec<CasePair<'_, M::Params>>> = Vec::new();
     for l in lines {
         let up = by_chain.iter().find(|c| c[0].chain == ChainId::up(l.id).0);
         let down = by_chain
@@ -210,9 +218,10 @@ pub fn analyse<M: Oscillator>(
         let (Some(up), Some(down)) = (up, down) else {
             continue;
         };
-        let down: Vec<_> = down.iter().rev().cloned().collect();
+        let down: Vec<&CaseRecord<M::Params>> = down.iter().rev().collect();
         for w in find_windows(up, &down, ATTRACTOR_TOL) {
             let mid = (w.lo + w.hi) / 2;
+            checks.push(probes(&w).into_iter().map(|k| (&up[k], down[k])).collect());
             windows.push(WindowRow {
                 line: l.id,
                 source: "sweeps",
@@ -222,28 +231,35 @@ pub fn analyse<M: Oscillator>(
                 points: (w.hi - w.lo + 1) as u32,
                 omega_mid: omega(&up[mid].params),
                 up: Side::of(&up[mid]),
-                down: Side::of(&down[mid]),
+                down: Side::of(down[mid]),
+                confirmed: false,
             });
         }
     }
-    let (attractors, starts) = if analysis.starts > 0 {
-        let found = multi_start(
+    let found = match analysis.starts {
+        0 => None,
+        n => Some(multi_start(
             model,
             settings,
             lines,
             &by_chain,
-            (analysis.starts, threads),
+            (n, threads),
             stop,
             on_start,
-        )?;
-        windows.extend(start_windows(model, lines, &found));
+        )?),
+    };
+    let (attractors, starts) = if let Some(found) = &found {
+        for (row, pair) in start_windows(model, lines, found) {
+            windows.push(row);
+            checks.push(vec![pair]);
+        }
         let per_record = records
             .iter()
             .map(|r| {
                 let (f, anchors) = &found[&point_of(lines, r)];
                 let i = anchors
                     .iter()
-                    .position(|a| a.0 == r.chain)
+                    .position(|a| a.chain == r.chain)
                     .expect("every record anchors its point");
                 (f.attractors, f.anchor_labels[i])
             })
@@ -257,6 +273,11 @@ pub fn analyse<M: Oscillator>(
     } else {
         (Vec::new(), Vec::new())
     };
+    let flat: Vec<_> = checks.iter().flatten().copied().collect();
+    let mut distinct = confirm(model, settings, &flat, threads, stop)?.into_iter();
+    for (w, c) in windows.iter_mut().zip(&checks) {
+        w.confirmed = distinct.by_ref().take(c.len()).fold(false, |a, d| a | d);
+    }
     windows.sort_by(|a, b| {
         (a.line, a.source)
             .cmp(&(b.line, b.source))
@@ -272,9 +293,9 @@ pub fn analyse<M: Oscillator>(
     })
 }
 
-/// Per point (line, ω index): what its starts found, and its anchors (chain
-/// id and steady state) in anchor order.
-type Starts<P> = BTreeMap<(u64, u32), (starts::PointStarts<P>, Vec<(u64, Side)>)>;
+/// Per point (line, ω index): what its starts found, and its anchors (the
+/// sweep records there) in anchor order.
+type Starts<'a, P> = BTreeMap<(u64, u32), (starts::PointStarts<P>, Vec<&'a CaseRecord<P>>)>;
 
 /// The (line, ascending ω index) of a sweep record.
 fn point_of<P>(lines: &[Line<P>], r: &CaseRecord<P>) -> (u64, u32) {
@@ -293,15 +314,15 @@ fn point_of<P>(lines: &[Line<P>], r: &CaseRecord<P>) -> (u64, u32) {
 
 /// Run `n` starts at every point of every line, anchored on the sweep
 /// records there.
-fn multi_start<M: Oscillator>(
+fn multi_start<'a, M: Oscillator>(
     model: &M,
     settings: &Settings,
     lines: &[Line<M::Params>],
-    by_chain: &[&[CaseRecord<M::Params>]],
+    by_chain: &[&'a [CaseRecord<M::Params>]],
     (n, threads): (u32, usize),
     stop: &AtomicBool,
     on_start: &(dyn Fn() + Sync),
-) -> Option<Starts<M::Params>> {
+) -> Option<Starts<'a, M::Params>> {
     let mut anchors: BTreeMap<(u64, u32), Vec<&CaseRecord<M::Params>>> = BTreeMap::new();
     for r in by_chain.iter().flat_map(|c| c.iter()) {
         anchors.entry(point_of(lines, r)).or_default().push(r);
@@ -322,20 +343,21 @@ fn multi_start<M: Oscillator>(
         keys.into_iter()
             .zip(found)
             .map(|(k, f)| {
-                let sides = anchors[&k].iter().map(|r| (r.chain, Side::of(r))).collect();
-                (k, (f, sides))
+                let a = anchors[&k].clone();
+                (k, (f, a))
             })
             .collect(),
     )
 }
 
 /// Windows of source "starts": per line, the maximal runs of ω indices
-/// where more than one attractor was found.
-fn start_windows<M: Oscillator>(
+/// where more than one attractor was found, each with the two cases of its
+/// middle that [`confirm`] observes again.
+fn start_windows<'a, M: Oscillator>(
     model: &M,
     lines: &[Line<M::Params>],
-    found: &Starts<M::Params>,
-) -> Vec<WindowRow> {
+    found: &'a Starts<'a, M::Params>,
+) -> Vec<(WindowRow, CasePair<'a, M::Params>)> {
     let mut out = Vec::new();
     for l in lines {
         let many = |k: usize| {
@@ -357,17 +379,17 @@ fn start_windows<M: Oscillator>(
             let (f, anchors) = &found[&(l.id, mid as u32)];
             // The first labelled case at the point and the first with
             // another label, among the anchors and then the starts.
-            let cases: Vec<(i64, Side)> = f
+            let cases: Vec<(i64, &CaseRecord<M::Params>)> = f
                 .anchor_labels
                 .iter()
                 .zip(anchors)
-                .map(|(&lab, a)| (lab, a.1))
-                .chain(f.starts.iter().map(|s| (s.label, Side::of(&s.record))))
+                .map(|(&lab, a)| (lab, *a))
+                .chain(f.starts.iter().map(|s| (s.label, &s.record)))
                 .filter(|c| c.0 > 0)
                 .collect();
             let a = cases[0];
             let b = cases.iter().find(|c| c.0 != a.0).copied().unwrap_or(a);
-            out.push(WindowRow {
+            let row = WindowRow {
                 line: l.id,
                 source: "starts",
                 line_value: l.value,
@@ -375,9 +397,11 @@ fn start_windows<M: Oscillator>(
                 omega_hi: model.omega(&l.points[hi]),
                 points: (hi - lo + 1) as u32,
                 omega_mid: model.omega(&l.points[mid]),
-                up: a.1,
-                down: b.1,
-            });
+                up: Side::of(a.1),
+                down: Side::of(b.1),
+                confirmed: false,
+            };
+            out.push((row, (a.1, b.1)));
             k += 1;
         }
     }

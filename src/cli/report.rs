@@ -209,21 +209,39 @@ fn starts_note(s: &Summary) -> String {
     }
 }
 
+/// The number of confirmed windows, and the unconfirmed ones beside it:
+/// "3" or "3 (+2 unconfirmed)".
+pub fn window_count(windows: &[WindowRow]) -> String {
+    let yes = windows.iter().filter(|w| w.confirmed).count();
+    match windows.len() - yes {
+        0 => yes.to_string(),
+        no => format!("{yes} (+{no} unconfirmed)"),
+    }
+}
+
 /// The coexistence windows as a readable table.
 pub fn windows_table(param: &str, windows: &[WindowRow]) {
     println!(
-        "{:<4} {:<12} {:<6} {:>8} {:>8} {:>6}  {:<34} down / other (at the window's middle)",
-        "line", "", "from", "ω lo", "ω hi", "points", "up / first (x_rms period regime class)"
+        "{:<4} {:<12} {:<6} {:>8} {:>8} {:>6} {:<9}  {:<34} down / other (at the window's middle)",
+        "line",
+        "",
+        "from",
+        "ω lo",
+        "ω hi",
+        "points",
+        "confirmed",
+        "up / first (x_rms period regime class)"
     );
     for w in windows {
         println!(
-            "{:<4} {:<12} {:<6} {:>8.4} {:>8.4} {:>6}  {:<34} {}",
+            "{:<4} {:<12} {:<6} {:>8.4} {:>8.4} {:>6} {:<9}  {:<34} {}",
             w.line,
             line_label(param, w.line_value),
             w.source,
             w.omega_lo,
             w.omega_hi,
             w.points,
+            if w.confirmed { "yes" } else { "no" },
             side(&w.up),
             side(&w.down)
         );
@@ -241,7 +259,7 @@ pub fn sweep(
 ) {
     println!("jumps ({}):", jumps.len());
     jumps_table(param, jumps);
-    println!("\ncoexistence windows ({}):", windows.len());
+    println!("\ncoexistence windows ({}):", window_count(windows));
     windows_table(param, windows);
     println!(
         "\n{} cases{} (+{} to refine jumps) in {:.2} s ({:.0} cases/s)",
@@ -355,7 +373,7 @@ pub fn outcome<M: Model>(
             o.jumps.len(),
             o.jumps.iter().filter(|j| j.direction == "up").count(),
             o.jumps.iter().filter(|j| j.direction == "down").count(),
-            o.windows.len(),
+            window_count(&o.windows),
             o.refine_cases
         );
     }
@@ -627,7 +645,7 @@ pub fn bifurcation<P: Named>(
         summary.elapsed.as_secs_f64(),
         summary.rate(),
         r.jumps.len(),
-        r.windows.len()
+        window_count(&r.windows)
     );
     println!("class:   {}", counts(&summary.by_class));
     println!("tables (the strobe table is the diagram):");

@@ -234,7 +234,17 @@ impl Sweep {
         if !grid && r.has("windows") {
             let w = r.table("windows")?;
             let (ids, lo, hi) = (w.u64s("line")?, w.f64s("omega_lo")?, w.f64s("omega_hi")?);
+            // Unconfirmed windows are not drawn; tables written before the
+            // column existed have all theirs drawn, as then.
+            let confirmed = if w.has("confirmed") {
+                w.bools("confirmed")?
+            } else {
+                vec![true; w.rows]
+            };
             for i in 0..w.rows {
+                if !confirmed[i] {
+                    continue;
+                }
                 if let Some(&line) = by_id.get(&ids[i]) {
                     windows.push(Window {
                         line,

@@ -500,6 +500,7 @@ fn required(table: &str) -> Vec<(&'static str, Kind)> {
             ("omega_lo", Float),
             ("omega_hi", Float),
             ("points", Uint),
+            ("confirmed", Bool),
         ],
         "starts" => &[
             ("start", Uint),

@@ -1,6 +1,6 @@
 //! The `windows` table: ω intervals of a line where attractors coexist,
 //! found by the sweeps or by multi-start, with two attractors at the
-//! window's middle.
+//! window's middle and whether observing them again confirmed them.
 
 use super::{f64s, side_columns, strs};
 use crate::analysis::sweep::WindowRow;
@@ -29,5 +29,9 @@ pub fn windows_columns(rows: &[WindowRow], line_param: &str) -> Vec<Column> {
     ];
     c.extend(side_columns("up", rows, |r| r.up));
     c.extend(side_columns("down", rows, |r| r.down));
+    c.push(Column {
+        name: "confirmed".into(),
+        values: Values::Bool(rows.iter().map(|r| r.confirmed).collect()),
+    });
     c
 }
