@@ -271,8 +271,8 @@ wait_job() { # wait_job JOB: until every task of the array has ended
     done
     die "job $1 still running after 10 minutes: $(states "$1")"
 }
-states() { # states JOB: one line "TASK STATE EXITCODE" per array task
-    scontrol -o show job "$1" | awk '{
+states() { # states JOB: one line "TASK STATE EXITCODE" per array task (none if unknown)
+    { scontrol -o show job "$1" 2>/dev/null || true; } | awk '{
         delete v
         for (i = 1; i <= NF; i++) { k = index($i, "="); if (k) v[substr($i, 1, k - 1)] = substr($i, k + 1) }
         print v["ArrayTaskId"], v["JobState"], v["ExitCode"]
