@@ -311,3 +311,50 @@ fn a_case_in_the_unstable_band_is_reported_diverged() {
         r.steps + r.rejected
     );
 }
+
+/// A case still contracting at the end of its record takes that record as
+/// more transient and records again (`extend`): paper-light at ω = 0.8 and
+/// 0.9 is unconverged after 20 + 64 periods and periodic (8 and 3) one
+/// record later; without extended records it stays unconverged and says
+/// why. Cases that settle are left exactly as they were.
+#[test]
+fn unconverged_cases_extend_their_record_and_say_why_they_stay_so() {
+    use gearscan::engine::record::{Class, Reason};
+    let chains: Vec<_> = [0.8, 0.9, 0.5]
+        .iter()
+        .enumerate()
+        .map(|(i, &w)| {
+            crate::common::single(
+                i as u64,
+                crate::common::params("paper-light", &[("omega", w)]),
+                None,
+            )
+        })
+        .collect();
+    let fixed = crate::common::settings(20, 64);
+    let extended = Settings {
+        extend: 4,
+        ..fixed.clone()
+    };
+    let a = crate::common::run_rel::<gearscan::lanes::Wide>(&fixed, &chains, 1);
+    let b = crate::common::run_rel::<gearscan::lanes::Wide>(&extended, &chains, 1);
+    for (r, period) in a[..2].iter().zip([8, 3]) {
+        assert_eq!(r.class, Class::Unconverged, "{r:?}");
+        assert_eq!(r.reason, Some(Reason::Contracting));
+        let e = &b[r.chain as usize];
+        assert_eq!(
+            (e.class, e.period, e.reason),
+            (Class::Periodic, period, None)
+        );
+        assert_eq!(
+            (e.transient, e.record),
+            (84, 64),
+            "one record more, as transient"
+        );
+    }
+    assert_eq!(
+        crate::common::fingerprint(&a[2]),
+        crate::common::fingerprint(&b[2])
+    );
+    assert_eq!(a[2].reason, None);
+}

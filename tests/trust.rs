@@ -1056,3 +1056,89 @@ fn a_run_killed_at_any_rename_or_fsync_resumes_to_the_same_tables() {
     std::fs::remove_dir_all(&reference).unwrap();
     std::fs::remove_file(&log).unwrap();
 }
+
+/// Every command that writes one set of tables (`trace`, `basin`,
+/// `bifurcation`, `continue --out`, `ensemble --out`) locks its directory
+/// before it looks whether it is empty: a directory another run holds is
+/// refused naming that run, one with only a hidden entry is not empty, and
+/// neither is touched.
+#[test]
+fn single_part_outputs_take_the_directory_lock() {
+    let dir = fresh("single-part");
+    let held = dir.join("held");
+    std::fs::create_dir_all(&held).unwrap();
+    let lock = gearscan::io::lock::lock(&held, 0, 1).unwrap();
+    let hidden = dir.join("hidden");
+    std::fs::create_dir_all(&hidden).unwrap();
+    std::fs::write(hidden.join(".env"), "SECRET=1\n").unwrap();
+    let commands = |o: &str| -> Vec<Vec<String>> {
+        [
+            vec![
+                "trace",
+                "--preset",
+                "paper-light",
+                "--omega",
+                "0.8",
+                "--periods",
+                "0:2",
+            ],
+            vec!["basin", "--omega", "0.78", "--x0", "0:1:2", "--v0", "0:1:2"],
+            vec![
+                "bifurcation",
+                "--preset",
+                "paper-light",
+                "--omega",
+                "0.7:0.8:3",
+            ],
+            vec![
+                "continue",
+                "--preset",
+                "paper-light",
+                "--omega",
+                "0.6:1.0",
+                "--seed",
+                "0.65",
+            ],
+            vec!["ensemble", "pendulum", "--n", "8"],
+        ]
+        .into_iter()
+        .map(|a| {
+            let mut a: Vec<String> = a.into_iter().map(String::from).collect();
+            a.extend(["--out".to_string(), o.to_string()]);
+            a
+        })
+        .collect()
+    };
+    let before = (names(&held), names(&hidden));
+    for args in commands(held.to_str().unwrap()) {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let err = refused(&a);
+        let pid = std::process::id();
+        assert!(
+            err.contains(&format!("in use by gearscan pid {pid}")),
+            "{a:?}: {err}"
+        );
+    }
+    for args in commands(hidden.to_str().unwrap()) {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let err = refused(&a);
+        assert!(err.contains("not empty"), "{a:?}: {err}");
+    }
+    assert_eq!((names(&held), names(&hidden)), before, "left as they were");
+    drop(lock);
+    // Released, the directory (holding only its lock file) takes a run.
+    let o = run(&[
+        "trace",
+        "--preset",
+        "paper-light",
+        "--omega",
+        "0.8",
+        "--periods",
+        "0:2",
+        "--out",
+        held.to_str().unwrap(),
+    ]
+    .map(String::from));
+    assert!(!o.is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -14,6 +14,31 @@ use gearscan::io::table::{Column, Values};
 
 use crate::common::{fresh, gearscan};
 
+/// Columns added to the tables after the reference was written, as
+/// (table, column): `windows.confirmed` (windows observed again) and
+/// `cases.reason` (why a case stayed unconverged). Every other column must
+/// still be the same bit for bit.
+const ADDED: [(&str, &str); 3] = [
+    ("windows", "confirmed"),
+    ("cases", "reason"),
+    ("starts", "reason"),
+];
+
+/// Drop `settings.extend` from a scenario's JSON: the reference predates
+/// extended records, so its gear runs are repeated with `--extend 0` (the
+/// behaviour then), which the scenario then records. At the default the
+/// key is not written, so fingerprints of older directories hold.
+fn without_extend(v: &mut serde_json::Value) {
+    if let serde_json::Value::Object(m) = v {
+        if let Some(serde_json::Value::Object(settings)) = m.get_mut("settings") {
+            settings.remove("extend");
+        }
+        for x in m.values_mut() {
+            without_extend(x);
+        }
+    }
+}
+
 /// The committed reference directory `name`.
 fn reference(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -111,7 +136,9 @@ fn assert_same_table(want: &Path, got: &Path, table: &str, what: &str) {
         read_table(dir, table)
             .unwrap_or_else(|e| panic!("{what}: table {table} of {}: {e}", dir.display()))
     };
-    let (a, b) = (read(want), read(got));
+    let (a, mut b) = (read(want), read(got));
+    // Columns added since, by design, are compared by their own tests.
+    b.retain(|c| !ADDED.contains(&(table, c.name.as_str())));
     let names = |t: &[Column]| t.iter().map(|c| c.name.clone()).collect::<Vec<_>>();
     assert_eq!(
         names(&a),
@@ -191,7 +218,11 @@ fn json_files(dir: &Path) -> BTreeMap<String, serde_json::Value> {
 fn check(name: &str, args: &[&str], gear: bool) {
     let want = reference(name);
     let got = fresh(name);
-    run(args, &got);
+    let mut then = args.to_vec();
+    if gear {
+        then.extend(["--extend", "0"]);
+    }
+    run(&then, &got);
     let what = format!("reference `{name}` (gearscan {})", args.join(" "));
     let names = tables(&want);
     assert!(!names.is_empty(), "{what}: no tables in {}", want.display());
@@ -201,9 +232,14 @@ fn check(name: &str, args: &[&str], gear: bool) {
     }
     if gear {
         for t in &names {
+            let json = |dir: &Path| -> serde_json::Value {
+                let mut v = serde_json::from_str(&scenario_metadata(dir, t)).expect("JSON");
+                without_extend(&mut v);
+                v
+            };
             assert_same_text(
-                &scenario_metadata(&want, t),
-                &scenario_metadata(&got, t),
+                &json(&want).to_string(),
+                &json(&got).to_string(),
                 &format!("{what}: gearscan.scenario metadata of table {t}"),
             );
         }
@@ -211,6 +247,14 @@ fn check(name: &str, args: &[&str], gear: bool) {
         for files in [&mut a, &mut b] {
             if let Some(serde_json::Value::Object(info)) = files.get_mut("scenario.json") {
                 info.remove("gearscan");
+            }
+            for v in files.values_mut() {
+                without_extend(v);
+                // Fingerprints of the `--extend 0` run differ; the resume
+                // below shows that the default's are the reference's.
+                if let serde_json::Value::Object(m) = v {
+                    m.remove("fingerprint");
+                }
             }
             // The files' sums are newer than the reference; its manifests
             // without them resume below.

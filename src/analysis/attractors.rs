@@ -301,6 +301,7 @@ pub(crate) mod tests {
             v_end: last.1,
             tangent: [f64::NAN; 4],
             strobe,
+            reason: None,
         }
     }
 

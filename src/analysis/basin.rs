@@ -109,6 +109,8 @@ impl BasinOptions {
             settings: Settings {
                 transient: Periods::Fixed(TRANSIENT),
                 record: Periods::Fixed(RECORD),
+                // Its own rounds go on from unsettled states.
+                extend: 0,
                 ..settings.clone()
             },
             rounds: ROUNDS,

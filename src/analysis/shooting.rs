@@ -75,6 +75,8 @@ impl<'a, M: Model> Shooter<'a, M> {
             record: Periods::Fixed(1),
             lyapunov: true,
             max_period: 1,
+            // One period is the segment, never more.
+            extend: 0,
             ..Settings::default()
         };
         Shooter {

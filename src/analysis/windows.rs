@@ -159,14 +159,15 @@ fn verdict<P>(a: &CaseRecord<P>, b: &CaseRecord<P>) -> Verdict {
 /// record) periods, with the scenario's other settings. The two
 /// observations are then
 /// - two periodic orbits: distinct iff they are not one orbit by the rule
-///   of basin labels ([`same`] at [`TOL`]: up to cyclic shifts and
-///   reduction to the shortest period);
+///   of basin labels ([`label`](crate::analysis::labels::label) at
+///   [`TOL`]: up to cyclic shifts and reduction to the shortest period);
 /// - a periodic orbit and a non-periodic record whose samples are settling
 ///   onto it ([`approaches`]: a slow transient next to a bifurcation,
 ///   classed quasi-periodic when its λ₁ is within the threshold of zero):
 ///   the same;
 /// - two non-periodic records of one attractor (the region of their 400
-///   strobe samples and their x_rms, [`same`]): the same;
+///   strobe samples and their x_rms, as
+///   [`label`](crate::analysis::labels::label) matches them): the same;
 /// - otherwise open: each non-periodic side goes on from where it stopped
 ///   for another record, and the pair is judged again, up to
 ///   [`CONFIRM_ROUNDS`] rounds. A pair still open after the last is
@@ -190,6 +191,8 @@ pub fn confirm<M: Oscillator>(
     let observe = |transient| Settings {
         transient: Periods::Fixed(transient),
         record: Periods::Fixed(longest),
+        // Its own rounds go on from undecided states.
+        extend: 0,
         ..settings.clone()
     };
     // Each side's latest record, and each pair's verdict so far.

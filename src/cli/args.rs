@@ -132,6 +132,11 @@ pub struct CaseArgs {
     /// Crossing-aware DP5: land on every backlash-edge crossing [default: on].
     #[arg(long, value_enum)]
     pub crossings: Option<OnOff>,
+    /// Records an unconverged case (not periodic, still contracting) may
+    /// add before it is reported so, its record counted as transient
+    /// [default: 4].
+    #[arg(long)]
+    pub extend: Option<u32>,
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0, value_parser = threads)]
     pub threads: usize,

@@ -53,8 +53,9 @@ pub fn run(command: Command) -> anyhow::Result<()> {
                 .clone()
                 .unwrap_or_else(|| report::default_out("basin"));
             with_scenario!(&s, |s| {
-                // Refuse a used directory before the banner says it starts.
-                gearscan::io::parquet::prepare_output_dir(&out)?;
+                // Refuse a used directory before the banner says it starts
+                // (the job locks it again for its run).
+                drop(gearscan::io::parquet::prepare_output_dir(&out)?);
                 report::basin_start(&spec, &out);
                 let result = jobs::basin::job(s, &spec, &out, a.case.threads)?;
                 report::basin(&result, &out);
@@ -68,7 +69,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
                 .clone()
                 .unwrap_or_else(|| report::default_out("bifurcation"));
             with_scenario!(&s, |s| {
-                gearscan::io::parquet::prepare_output_dir(&out)?;
+                let _lock = gearscan::io::parquet::prepare_output_dir(&out)?;
                 let (r, summary) = jobs::sweep(s, a.case.threads);
                 let files = jobs::write_sweep_part(&out, "part-00000", s, &r, None)?;
                 report::bifurcation(&r, &summary, &files);

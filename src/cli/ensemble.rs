@@ -61,9 +61,7 @@ pub fn run(a: &EnsembleArgs) -> anyhow::Result<()> {
     let width = a.width.as_deref().map_or(DEFAULT_WIDTH, |w| {
         w.parse().expect("clap admits only 1, 4 and 8")
     });
-    if let Some(out) = &a.out {
-        prepare_output_dir(out)?;
-    }
+    let _lock = a.out.as_deref().map(prepare_output_dir).transpose()?;
     let threads = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads)
         .build()

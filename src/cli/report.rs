@@ -56,6 +56,7 @@ pub fn point<M: Model>(
             "period": r.period, "lyap_1": r.lyap_1, "lyap_2": r.lyap_2,
             "lyap_sum_residual": r.lyap_sum_residual,
             "class": r.class.as_str(), "status": r.status.as_str(),
+            "reason": r.reason.map(|w| w.as_str()),
             "steps": r.steps, "rejected": r.rejected,
             "retaken": r.retaken, "evals": r.evals,
             "transient": r.transient, "record": r.record,
@@ -92,8 +93,11 @@ pub fn point<M: Model>(
 /// The steady-state lines of a point's summary, for any model.
 fn record_lines<P>(r: &CaseRecord<P>) {
     println!(
-        "status   {}   class {}   period {}",
-        r.status, r.class, r.period
+        "status   {}   class {}{}   period {}",
+        r.status,
+        r.class,
+        r.reason.map_or(String::new(), |w| format!(" ({w})")),
+        r.period
     );
     println!(
         "regime   {}   impacts/period {:.4}",

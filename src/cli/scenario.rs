@@ -191,6 +191,9 @@ impl CaseArgs {
         if let Some(c) = self.crossings {
             s.settings.crossings = c == OnOff::On;
         }
+        if let Some(e) = self.extend {
+            s.settings.extend = e;
+        }
         if self.x0.is_some() || self.v0.is_some() {
             let rest = jobs::model(s).rest(&s.params);
             s.start = Some((self.x0.unwrap_or(rest.0), self.v0.unwrap_or(0.0)));

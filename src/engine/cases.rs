@@ -9,7 +9,7 @@ use std::sync::atomic::Ordering;
 use crate::engine::crossing::mode_of;
 use crate::engine::oscillator::Oscillator;
 use crate::engine::period::detect_period;
-use crate::engine::record::{CaseRecord, Class, Regime, Status};
+use crate::engine::record::{CaseRecord, Class, Reason, Regime, Status};
 use crate::engine::regime::{classify, regime};
 use crate::engine::settings::Method;
 use crate::engine::state::{has_tangents, initial, orthonormalize};
@@ -97,7 +97,18 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             slot.strobe.push((x, v));
             slot.sums.push(sums);
             if slot.period == slot.n_t + slot.n_s {
-                self.finish(i, Status::Ok);
+                if slot.extended < self.s.extend
+                    && slot.n_s >= 2
+                    && self.unsettled(i) == Some(Reason::Contracting)
+                {
+                    // The record just taken becomes transient.
+                    let slot = &mut self.slots[i];
+                    slot.n_t += slot.n_s;
+                    slot.extended += 1;
+                    self.start_record(i, x);
+                } else {
+                    self.finish(i, Status::Ok);
+                }
                 return true;
             }
         } else if slot.period == slot.n_t {
@@ -105,6 +116,29 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             return true;
         }
         dirty
+    }
+
+    /// Why lane `i`, at the end of its record, has not settled: `None` if it
+    /// is periodic, its λ₁ says chaotic or quasi-periodic, or there are no
+    /// Lyapunov exponents to tell (see [`Reason`]).
+    fn unsettled(&self, i: usize) -> Option<Reason> {
+        let slot = &self.slots[i];
+        if !has_tangents(N) {
+            return None;
+        }
+        let s = &slot.strobe;
+        let (n_max, rtol) = (self.s.max_period as usize, self.s.period_rtol);
+        let t = 2.0 * PI / slot.omega;
+        let l1 = slot.lyap[0] / (s.len() as f64 * t);
+        if detect_period(s, n_max, rtol) > 0
+            || classify(0, Some(l1), self.s.lyap_tol) != Class::Unconverged
+        {
+            None
+        } else if detect_period(s, s.len() / 2, rtol) > 0 {
+            Some(Reason::PeriodAboveMax)
+        } else {
+            Some(Reason::Contracting)
+        }
     }
 
     /// Observed (x, x′) of lane `i` at its current state.
@@ -225,6 +259,7 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             period: 0,
             n_t,
             n_s,
+            extended: 0,
             recording: false,
             strobe: std::mem::take(&mut slot.strobe),
             sums: std::mem::take(&mut slot.sums),
@@ -241,6 +276,11 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
     }
 
     fn record(&mut self, i: usize, status: Status) -> CaseRecord<M::Params> {
+        let unsettled = if status == Status::Ok {
+            self.unsettled(i)
+        } else {
+            None
+        };
         let slot = &mut self.slots[i];
         let p = slot.params.take().expect("a finishing lane holds a case");
         let t = 2.0 * PI / slot.omega;
@@ -251,6 +291,7 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             (nan, nan, nan, nan, nan, nan);
         let (mut l1, mut l2, mut resid) = (nan, nan, nan);
         let (mut period, mut class, mut reg) = (0, Class::Unbounded, Regime::Unbounded);
+        let mut reason = None;
         if ok {
             period = detect_period(&slot.strobe, self.s.max_period as usize, self.s.period_rtol);
             // Average over the last whole number of periods of the orbit.
@@ -283,6 +324,9 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
                 resid = l1 + l2 - self.model.mean_trace(&p);
             }
             class = classify(period, (has_tangents(N)).then_some(l1), self.s.lyap_tol);
+            if class == Class::Unconverged {
+                reason = unsettled;
+            }
             reg = regime(x_min, x_max);
         }
         let strobe = if ok {
@@ -324,6 +368,7 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             v_end: if ok { self.jet.v.lane(i) } else { nan },
             tangent: if ok { slot.tangent } else { [nan; 4] },
             strobe,
+            reason,
         }
     }
 }

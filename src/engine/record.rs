@@ -47,6 +47,20 @@ pub enum Class {
     Unbounded,
 }
 
+/// Why a case stayed [`Class::Unconverged`], even after the extra records
+/// [`crate::engine::settings::Settings::extend`] allows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Hash)]
+#[serde(rename_all = "snake_case")]
+pub enum Reason {
+    /// Still contracting towards an orbit it has not reached to the period
+    /// tolerance: a slow transient (λ₁ just below zero, next to a
+    /// bifurcation); a longer `--transient` or more `--extend` would settle it.
+    Contracting,
+    /// The samples repeat, but with a period above `max_period`: a stable
+    /// long orbit; a larger `--max-period` reports it as periodic.
+    PeriodAboveMax,
+}
+
 macro_rules! names {
     ($t:ty, $($v:ident => $s:expr),+) => {
         impl $t {
@@ -61,6 +75,7 @@ macro_rules! names {
 names!(Status, Ok => "ok", Diverged => "diverged", Stalled => "stalled");
 names!(Regime, NoImpact => "no_impact", SingleSided => "single_sided",
     DoubleSided => "double_sided", Unbounded => "unbounded");
+names!(Reason, Contracting => "contracting", PeriodAboveMax => "period_above_max");
 names!(Class, Periodic => "periodic", QuasiPeriodic => "quasi_periodic", Chaotic => "chaotic",
     Unconverged => "unconverged", Aperiodic => "aperiodic", Unbounded => "unbounded");
 
@@ -91,7 +106,8 @@ pub struct CaseRecord<P> {
     pub lyap_sum_residual: f64,
     pub class: Class,
     pub status: Status,
-    /// Transient periods integrated.
+    /// Transient periods integrated, with the records an unconverged case
+    /// added and counted as transient ([`crate::engine::settings::Settings::extend`]).
     pub transient: u32,
     /// Record periods integrated.
     pub record: u32,
@@ -118,4 +134,6 @@ pub struct CaseRecord<P> {
     /// Stroboscopic samples (x, x′) at the end of each recorded period.
     #[serde(skip)]
     pub strobe: Vec<(f64, f64)>,
+    /// Why an unconverged case stayed so; `None` for every other case.
+    pub reason: Option<Reason>,
 }

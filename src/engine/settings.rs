@@ -52,6 +52,28 @@ pub struct Settings {
     /// ignores it.
     #[serde(default)]
     pub crossings: bool,
+    /// Records an unconverged case may add: a case that at the end of its
+    /// record is not periodic and still contracting (λ₁ < −`lyap_tol`, the
+    /// transient too short for it) counts that record as transient and
+    /// records again, up to this many times, before it is reported
+    /// unconverged (0: never). Needs the Lyapunov exponents.
+    #[serde(default = "default_extend", skip_serializing_if = "is_default_extend")]
+    pub extend: u32,
+}
+
+/// [`Settings::extend`] by default: up to 4 more records (400 periods at
+/// the auto record).
+pub const EXTEND: u32 = 4;
+
+fn default_extend() -> u32 {
+    EXTEND
+}
+
+// Left out of scenario.json at the default, so that the fingerprints of
+// scenarios that do not set it stay those of older versions (whose
+// results the version check on resume guards).
+fn is_default_extend(e: &u32) -> bool {
+    *e == EXTEND
 }
 
 impl Default for Settings {
@@ -70,6 +92,7 @@ impl Default for Settings {
             diverge_limit: 1e3,
             max_steps: 50_000_000,
             crossings: true,
+            extend: EXTEND,
         }
     }
 }

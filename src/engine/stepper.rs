@@ -37,6 +37,8 @@ pub(crate) struct Slot<P> {
     pub(crate) period: u32,
     pub(crate) n_t: u32,
     pub(crate) n_s: u32,
+    /// Records this case added as an unconverged case ([`Settings::extend`]).
+    pub(crate) extended: u32,
     pub(crate) recording: bool,
     pub(crate) strobe: Vec<(f64, f64)>,
     /// (Q₁, Q₂, impacts) at the end of each recorded period, so statistics
@@ -166,6 +168,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
                     period: 0,
                     n_t: 0,
                     n_s: 0,
+                    extended: 0,
                     recording: false,
                     strobe: Vec::new(),
                     sums: Vec::new(),

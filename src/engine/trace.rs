@@ -72,9 +72,11 @@ pub fn trace_case<M: Oscillator>(
     per_period: u32,
 ) -> (Trace, CaseRecord<M::Params>) {
     let (n_t, n_s) = settings.periods(model.omega(p));
+    // Exactly the periods asked for: no extended records.
     let s = Settings {
         transient: Periods::Fixed(n_t),
         record: Periods::Fixed(n_s.max(window.1)),
+        extend: 0,
         ..settings.clone()
     };
     let chains = [Chain::single(0, p.clone(), start)];

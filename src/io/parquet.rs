@@ -176,41 +176,52 @@ fn sync_dir(folder: &Path) {
     }
 }
 
-/// Make `path` ready to receive a run's tables: create it (with parents) if
-/// missing, and check that files can be created in it.
+/// Make `path` ready to receive a run's tables and hold it for the run:
+/// create it (with parents) if missing, take its exclusive lock
+/// ([`crate::io::lock`]) and check that it is empty. Keep the returned lock
+/// until the last table is written.
 ///
-/// Refuses ([`Error::OutputDir`]) a path that is not a directory, a directory
-/// that is not empty (so a run never mixes its files with another's), and a
-/// location where gearscan cannot create a file.
-pub fn prepare_output_dir(path: &Path) -> Result<()> {
+/// Refuses ([`Error::OutputDir`]) a path that is not a directory, a
+/// directory another run holds (naming it), a directory with any entry but
+/// its lock file (so a run never mixes its files with another's, hidden
+/// ones included), and a location where gearscan cannot create a file.
+/// Locking before looking closes the race of two runs that both find the
+/// directory empty: the second waits for nothing, it is refused.
+pub fn prepare_output_dir(path: &Path) -> Result<crate::io::lock::DirLock> {
     let refuse = |why: String| Error::OutputDir {
         path: path.to_path_buf(),
         why,
     };
     match fs::metadata(path) {
         Ok(m) if !m.is_dir() => return Err(refuse("exists and is not a directory".into())),
-        Ok(_) => {
-            let mut entries =
-                fs::read_dir(path).map_err(|e| refuse(format!("cannot be read: {e}")))?;
-            if entries.next().is_some() {
-                return Err(refuse(
-                    "exists and is not empty; choose a new --out or remove it".into(),
-                ));
-            }
-        }
+        Ok(_) => {}
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
             fs::create_dir_all(path).map_err(|e| refuse(format!("cannot be created: {e}")))?
         }
         Err(e) => return Err(refuse(format!("cannot be inspected: {e}"))),
     }
-    // Permissions are only known for sure by trying.
-    let probe = path.join(".gearscan-probe");
-    OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(&probe)
-        .and_then(|_| fs::remove_file(&probe))
-        .map_err(|e| refuse(format!("is not writable: {e}")))
+    // Any entry is refused before the lock file is made in it.
+    let others = |path: &Path| -> Result<bool> {
+        let entries = fs::read_dir(path).map_err(|e| refuse(format!("cannot be read: {e}")))?;
+        Ok(entries
+            .filter_map(|e| e.ok())
+            .any(|e| e.file_name() != crate::io::lock::DIR_LOCK))
+    };
+    let not_empty = || refuse("exists and is not empty; choose a new --out or remove it".into());
+    if others(path)? {
+        return Err(not_empty());
+    }
+    // Creating the lock file also shows that files can be created here.
+    let lock = crate::io::lock::lock(path, 0, 1).map_err(|e| match e {
+        Error::OutputDir { why, .. } if why.starts_with("cannot hold") => {
+            refuse(format!("is not writable: {why}"))
+        }
+        e => e,
+    })?;
+    if others(path)? {
+        return Err(not_empty());
+    }
+    Ok(lock)
 }
 
 /// The Parquet files of table `table` in `dir` (`DIR/<table>/*.parquet`),

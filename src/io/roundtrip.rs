@@ -91,6 +91,7 @@ fn record(i: u64) -> CaseRecord<Params> {
         v_end: -0.25 * f,
         tangent: [f64::NAN; 4],
         strobe: (0..i).map(|k| (k as f64, -(k as f64) - f)).collect(),
+        reason: None,
     }
 }
 
@@ -166,7 +167,7 @@ fn cases_round_trip() {
     let (b, kv) = read(&path);
     assert_eq!(b.num_rows(), 3);
     let tail = "x_mean x_rms x_std x_min x_max regime impacts_per_period period lyap_1 \
-                lyap_2 lyap_sum_residual class status transient record steps rejected \
+                lyap_2 lyap_sum_residual class reason status transient record steps rejected \
                 retaken evals x_end v_end";
     let head = ["chain", "index", "form", "ste"].map(String::from);
     let want: Vec<String> = (head.into_iter())
@@ -179,7 +180,7 @@ fn cases_round_trip() {
         let want = match f.name().as_str() {
             "chain" | "steps" | "rejected" | "retaken" | "evals" => DataType::UInt64,
             "index" | "period" | "transient" | "record" => DataType::UInt32,
-            "form" | "ste" | "regime" | "class" | "status" => DataType::Utf8,
+            "form" | "ste" | "regime" | "class" | "reason" | "status" => DataType::Utf8,
             _ => DataType::Float64,
         };
         assert_eq!(f.data_type(), &want, "{}", f.name());
@@ -328,11 +329,26 @@ fn prepare_output_dir_creates_and_refuses() {
     let dir = TempDir::new();
     // Missing, with missing parents: created, and left empty.
     let fresh = dir.0.join("a/b/out");
-    prepare_output_dir(&fresh).unwrap();
+    let lock = prepare_output_dir(&fresh).unwrap();
     assert!(fresh.is_dir());
-    assert_eq!(fs::read_dir(&fresh).unwrap().count(), 0);
-    // Existing and empty: accepted.
-    prepare_output_dir(&fresh).unwrap();
+    let names = |d: &Path| -> Vec<String> {
+        fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect()
+    };
+    assert_eq!(names(&fresh), [crate::io::lock::DIR_LOCK]);
+    // Held: a second writer is refused, naming the first.
+    let e = prepare_output_dir(&fresh).unwrap_err();
+    assert!(e.to_string().contains("in use by gearscan pid"), "{e}");
+    drop(lock);
+    // Existing and empty but for its lock file: accepted.
+    drop(prepare_output_dir(&fresh).unwrap());
+    // Any other entry, a hidden one too, is refused.
+    fs::write(fresh.join(".env"), b"x").unwrap();
+    let e = prepare_output_dir(&fresh).unwrap_err();
+    assert!(e.to_string().contains("not empty"), "{e}");
+    fs::remove_file(fresh.join(".env")).unwrap();
 
     fs::write(fresh.join("old.parquet"), b"x").unwrap();
     let e = prepare_output_dir(&fresh).unwrap_err();
@@ -357,7 +373,7 @@ fn sample_tables() {
     use crate::engine::batch::{Chain, Settings, collect};
     use crate::models::gear::Gear;
     let out = PathBuf::from(std::env::var("GEARSCAN_SAMPLE_OUT").unwrap_or("/tmp/gs_check".into()));
-    prepare_output_dir(&out).unwrap();
+    let _lock = prepare_output_dir(&out).unwrap();
     let chains: Vec<_> = (0..6)
         .map(|i| Chain {
             id: i,

@@ -124,6 +124,9 @@ struct IntegrationFile {
     /// Crossing-aware DP5 (see [`crate::engine::crossing`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     crossings: Option<bool>,
+    /// Records an unconverged case may add ([`Settings::extend`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    extend: Option<u32>,
 }
 
 /// Default refinement width of jumps in ω.
@@ -293,6 +296,9 @@ impl File {
             if let Some(c) = i.crossings {
                 s.settings.crossings = c;
             }
+            if let Some(e) = i.extend {
+                s.settings.extend = e;
+            }
         }
         if let Some(c) = self.continuation {
             if !(c.ds_max > 0.0 && c.ds_max.is_finite()) {
@@ -400,6 +406,7 @@ impl File {
                 // Written only when not the default, so older files read alike.
                 crossings: (s.settings.crossings != Settings::default().crossings)
                     .then_some(s.settings.crossings),
+                extend: Some(s.settings.extend),
             }),
             continuation: s.continuation.clone(),
         }

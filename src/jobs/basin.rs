@@ -160,7 +160,7 @@ pub fn job<M: Model>(
     out: &Path,
     threads: usize,
 ) -> Result<BasinResult<M::Params>> {
-    parquet::prepare_output_dir(out)?;
+    let _lock = parquet::prepare_output_dir(out)?;
     let begin = Instant::now();
     let points: Vec<M::Params> = spec
         .omega

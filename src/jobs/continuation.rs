@@ -90,7 +90,7 @@ pub fn write<M: Model>(
     param: &str,
     c: &Continued<M::Params>,
 ) -> Result<Vec<PathBuf>> {
-    prepare_output_dir(dir)?;
+    let _lock = prepare_output_dir(dir)?;
     write_parts(dir, "part-00000", &metadata(s), param, c)
 }
 

@@ -126,7 +126,7 @@ pub fn job<M: Model>(
 ) -> Result<TraceResult<M::Params>> {
     let omega = s.params.get("omega")?;
     window.check()?;
-    parquet::prepare_output_dir(out)?;
+    let _lock = parquet::prepare_output_dir(out)?;
     let begin = Instant::now();
     let p = s.params.clone();
     let m = jobs::model(s);

@@ -467,6 +467,9 @@ pub fn validate_settings(s: &Settings) -> Result<()> {
             return bad(name, n.to_string(), "at most 1e7 periods");
         }
     }
+    if s.extend > 100 {
+        return bad("extend", s.extend.to_string(), "at most 100 more records");
+    }
     if s.max_period == 0 || s.max_period > 1000 {
         return bad(
             "max-period",

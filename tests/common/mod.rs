@@ -40,11 +40,13 @@ pub fn linear(omega: f64) -> Params {
     )
 }
 
-/// The default settings (DP5 at 1e-8, Lyapunov on) with fixed periods.
+/// The default settings (DP5 at 1e-8, Lyapunov on) with fixed periods
+/// (and so no extended records).
 pub fn settings(transient: u32, record: u32) -> Settings {
     Settings {
         transient: Periods::Fixed(transient),
         record: Periods::Fixed(record),
+        extend: 0,
         ..Settings::default()
     }
 }

@@ -80,6 +80,7 @@ pub fn stat_columns<P>(records: &[CaseRecord<P>]) -> Vec<Column> {
         f64s("lyap_2", |r| r.lyap_2),
         f64s("lyap_sum_residual", |r| r.lyap_sum_residual),
         strs("class", |r| r.class.as_str()),
+        strs("reason", |r| r.reason.map_or("", |w| w.as_str())),
         strs("status", |r| r.status.as_str()),
         u32s("transient", |r| r.transient),
         u32s("record", |r| r.record),
