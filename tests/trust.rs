@@ -1057,6 +1057,17 @@ fn a_run_killed_at_any_rename_or_fsync_resumes_to_the_same_tables() {
     std::fs::remove_file(&log).unwrap();
 }
 
+/// A short trace, for the single-part output test.
+const TRACE: [&str; 7] = [
+    "trace",
+    "--preset",
+    "paper-light",
+    "--omega",
+    "0.8",
+    "--periods",
+    "0:2",
+];
+
 /// Every command that writes one set of tables (`trace`, `basin`,
 /// `bifurcation`, `continue --out`, `ensemble --out`) locks its directory
 /// before it looks whether it is empty: a directory another run holds is
@@ -1073,15 +1084,7 @@ fn single_part_outputs_take_the_directory_lock() {
     std::fs::write(hidden.join(".env"), "SECRET=1\n").unwrap();
     let commands = |o: &str| -> Vec<Vec<String>> {
         [
-            vec![
-                "trace",
-                "--preset",
-                "paper-light",
-                "--omega",
-                "0.8",
-                "--periods",
-                "0:2",
-            ],
+            TRACE.to_vec(),
             vec!["basin", "--omega", "0.78", "--x0", "0:1:2", "--v0", "0:1:2"],
             vec![
                 "bifurcation",
@@ -1127,18 +1130,9 @@ fn single_part_outputs_take_the_directory_lock() {
     assert_eq!((names(&held), names(&hidden)), before, "left as they were");
     drop(lock);
     // Released, the directory (holding only its lock file) takes a run.
-    let o = run(&[
-        "trace",
-        "--preset",
-        "paper-light",
-        "--omega",
-        "0.8",
-        "--periods",
-        "0:2",
-        "--out",
-        held.to_str().unwrap(),
-    ]
-    .map(String::from));
+    let mut args: Vec<String> = TRACE.map(String::from).to_vec();
+    args.extend(["--out".to_string(), held.to_str().unwrap().to_string()]);
+    let o = run(&args);
     assert!(!o.is_empty());
     std::fs::remove_dir_all(&dir).unwrap();
 }

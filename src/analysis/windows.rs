@@ -200,17 +200,12 @@ pub fn confirm<M: Oscillator>(
         .iter()
         .map(|(a, b)| [(*a).clone(), (*b).clone()])
         .collect();
+    // Pairs with both sides ok are observed; the others are judged now.
     let mut verdicts: Vec<Verdict> = pairs
         .iter()
         .map(|(a, b)| match (a.status, b.status) {
             (Status::Ok, Status::Ok) => Verdict::Open,
-            (x, y) => {
-                if x != y {
-                    Verdict::Distinct
-                } else {
-                    Verdict::Same
-                }
-            }
+            _ => verdict(a, b),
         })
         .collect();
     for round in 0..CONFIRM_ROUNDS {

@@ -11,7 +11,7 @@ use crate::engine::oscillator::Oscillator;
 use crate::engine::period::detect_period;
 use crate::engine::record::{CaseRecord, Class, Reason, Regime, Status};
 use crate::engine::regime::{classify, regime};
-use crate::engine::settings::Method;
+use crate::engine::settings::{Method, Settings};
 use crate::engine::state::{has_tangents, initial, orthonormalize};
 use crate::engine::stepper::{Batch, Slot, set};
 use crate::engine::tableau::{DP5_STAGES, RK4_STAGES};
@@ -99,7 +99,8 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             if slot.period == slot.n_t + slot.n_s {
                 if slot.extended < self.s.extend
                     && slot.n_s >= 2
-                    && self.unsettled(i) == Some(Reason::Contracting)
+                    && has_tangents(N)
+                    && unsettled(slot, self.s) == Some(Reason::Contracting)
                 {
                     // The record just taken becomes transient.
                     let slot = &mut self.slots[i];
@@ -116,29 +117,6 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             return true;
         }
         dirty
-    }
-
-    /// Why lane `i`, at the end of its record, has not settled: `None` if it
-    /// is periodic, its λ₁ says chaotic or quasi-periodic, or there are no
-    /// Lyapunov exponents to tell (see [`Reason`]).
-    fn unsettled(&self, i: usize) -> Option<Reason> {
-        let slot = &self.slots[i];
-        if !has_tangents(N) {
-            return None;
-        }
-        let s = &slot.strobe;
-        let (n_max, rtol) = (self.s.max_period as usize, self.s.period_rtol);
-        let t = 2.0 * PI / slot.omega;
-        let l1 = slot.lyap[0] / (s.len() as f64 * t);
-        if detect_period(s, n_max, rtol) > 0
-            || classify(0, Some(l1), self.s.lyap_tol) != Class::Unconverged
-        {
-            None
-        } else if detect_period(s, s.len() / 2, rtol) > 0 {
-            Some(Reason::PeriodAboveMax)
-        } else {
-            Some(Reason::Contracting)
-        }
     }
 
     /// Observed (x, x′) of lane `i` at its current state.
@@ -276,11 +254,6 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
     }
 
     fn record(&mut self, i: usize, status: Status) -> CaseRecord<M::Params> {
-        let unsettled = if status == Status::Ok {
-            self.unsettled(i)
-        } else {
-            None
-        };
         let slot = &mut self.slots[i];
         let p = slot.params.take().expect("a finishing lane holds a case");
         let t = 2.0 * PI / slot.omega;
@@ -325,7 +298,7 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             }
             class = classify(period, (has_tangents(N)).then_some(l1), self.s.lyap_tol);
             if class == Class::Unconverged {
-                reason = unsettled;
+                reason = unsettled(slot, self.s);
             }
             reg = regime(x_min, x_max);
         }
@@ -370,5 +343,24 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             strobe,
             reason,
         }
+    }
+}
+
+/// Why a case, at the end of its record (`slot`), has not settled: `None`
+/// if it is periodic or its λ₁ says chaotic or quasi-periodic (see
+/// [`Reason`]). Needs the Lyapunov sums in `slot`.
+fn unsettled<P>(slot: &Slot<P>, settings: &Settings) -> Option<Reason> {
+    let s = &slot.strobe;
+    let (n_max, rtol) = (settings.max_period as usize, settings.period_rtol);
+    let t = 2.0 * PI / slot.omega;
+    let l1 = slot.lyap[0] / (s.len() as f64 * t);
+    if detect_period(s, n_max, rtol) > 0
+        || classify(0, Some(l1), settings.lyap_tol) != Class::Unconverged
+    {
+        None
+    } else if detect_period(s, s.len() / 2, rtol) > 0 {
+        Some(Reason::PeriodAboveMax)
+    } else {
+        Some(Reason::Contracting)
     }
 }
