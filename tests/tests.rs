@@ -23,6 +23,8 @@ mod plot;
 mod reference;
 /// kill -9 and resume, Ctrl-C, shards, the Slurm script.
 mod resume;
+/// `--strobe N`: the trimmed strobe table, bad values, resume.
+mod strobe;
 /// Sweeps: Duffing hysteresis vs harmonic balance, grid refinement, lanes, reference sweeps.
 mod sweeps;
 /// Traces against the strobe samples, their columns, and the `trace` command.

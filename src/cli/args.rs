@@ -5,6 +5,8 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use gearscan::error::{Error, Result};
+use gearscan::models::Model;
+use gearscan::plan::scenario::Scenario;
 
 /// Parameter scans of nonlinear gear dynamics at SIMD speed.
 #[derive(Parser, Debug)]
@@ -246,9 +248,23 @@ pub struct RunFlags {
     /// Print the number of cases and chunks and an estimated run time, then stop.
     #[arg(long)]
     pub dry_run: bool,
+    /// Keep at most N strobe samples per case in the `strobe` table: a
+    /// periodic case keeps its last period (one whole orbit), any other
+    /// its last N; `k` keeps numbering the record's samples, and jumps,
+    /// windows and starts still see every sample [default: all, or the
+    /// file's `strobe`].
+    #[arg(long, value_name = "N")]
+    pub strobe: Option<u32>,
 }
 
 impl RunFlags {
+    /// Apply `--strobe` to `s` (before it is checked).
+    pub fn apply<M: Model>(&self, s: &mut Scenario<M>) {
+        if let Some(n) = self.strobe {
+            s.strobe = Some(n);
+        }
+    }
+
     /// The shard as (i, n); (0, 1) when not sharded.
     pub fn shard(&self) -> Result<(usize, usize)> {
         let Some(text) = &self.shard else {

@@ -266,6 +266,7 @@ impl GridArgs {
         if let Some(n) = self.starts {
             s.starts = n;
         }
+        self.run.apply(s);
         if self.run.dry_run {
             s.validate_for_estimate(self.force)
         } else {
@@ -337,6 +338,7 @@ impl SweepArgs {
     /// defaults, with the flags applied.
     pub fn scenario(&self) -> Result<AnyScenario> {
         let mut s = self.case.scenario(None, "paper")?;
+        with_scenario!(&mut s, |sc| self.run.apply(sc));
         self.sweep.apply(&mut s)?;
         match &self.out {
             // Without --out every record is held until the sweep is printed.
@@ -363,6 +365,7 @@ impl ScanArgs {
             (None, _) => None,
         };
         let mut s = self.case.scenario(base, "default")?;
+        with_scenario!(&mut s, |sc| self.run.apply(sc));
         self.sweep.apply(&mut s)?;
         check_memory(&s, self.run.dry_run)?;
         Ok(s)

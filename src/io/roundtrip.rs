@@ -231,7 +231,7 @@ fn cases_round_trip() {
 fn strobe_round_trip() {
     let dir = TempDir::new();
     let recs: Vec<_> = (0..4).map(record).collect();
-    let path = write_strobe(&dir.0, "chunk-001", &recs, &meta(1)).unwrap();
+    let path = write_strobe(&dir.0, "chunk-001", &recs, None, &meta(1)).unwrap();
     let (b, kv) = read(&path);
     // Records 0..4 hold 0, 1, 2, 3 samples.
     assert_eq!(b.num_rows(), 6);
@@ -244,6 +244,38 @@ fn strobe_round_trip() {
     let omega = f64s(&b, "omega");
     assert!((omega[0] - 0.6).abs() < 1e-15 && (omega[5] - 0.8).abs() < 1e-15);
     assert!(kv.iter().any(|e| e.key == "gearscan.scenario"));
+}
+
+#[test]
+fn a_trimmed_strobe_keeps_one_period_or_the_last_n_with_their_k() {
+    use crate::io::schema::strobe::kept;
+    // Ten samples each: period 3, not periodic, period 12 (longer than the record).
+    let with = |i: u64, period: u32| CaseRecord {
+        period,
+        strobe: (0..10)
+            .map(|k| (k as f64 + 100.0 * i as f64, 0.0))
+            .collect(),
+        ..record(i)
+    };
+    let recs = [with(0, 3), with(1, 0), with(2, 12)];
+    let ranges = |keep| recs.iter().map(|r| kept(r, keep)).collect::<Vec<_>>();
+    assert_eq!(ranges(None), [0..10, 0..10, 0..10]);
+    assert_eq!(ranges(Some(4)), [7..10, 6..10, 0..10]);
+    assert_eq!(ranges(Some(1)), [7..10, 9..10, 0..10]);
+    assert_eq!(ranges(Some(50)), [7..10, 0..10, 0..10]);
+    let dir = TempDir::new();
+    let path = write_strobe(&dir.0, "p", &recs, Some(4), &meta(1)).unwrap();
+    let (b, _) = read(&path);
+    assert_eq!(b.num_rows(), 3 + 4 + 10);
+    let mut k: Vec<u32> = vec![7, 8, 9, 6, 7, 8, 9];
+    k.extend(0..10);
+    assert_eq!(u32s(&b, "k"), k);
+    // Each kept sample is the record's sample k.
+    let x = f64s(&b, "x");
+    let chain = u64s(&b, "chain");
+    for ((x, k), c) in x.iter().zip(&k).zip(&chain) {
+        assert_eq!(*x, *k as f64 + 100.0 * (c - 10) as f64);
+    }
 }
 
 #[test]
@@ -317,7 +349,7 @@ fn rewriting_a_part_replaces_it() {
 #[test]
 fn empty_tables_keep_their_schema() {
     let dir = TempDir::new();
-    let path = write_strobe(&dir.0, "p", &[record(0)], &meta(1)).unwrap();
+    let path = write_strobe(&dir.0, "p", &[record(0)], None, &meta(1)).unwrap();
     let b = ParquetRecordBatchReaderBuilder::try_new(File::open(path).unwrap()).unwrap();
     assert_eq!(b.metadata().file_metadata().num_rows(), 0);
     assert_eq!(b.schema().fields().len(), 6);
@@ -384,7 +416,7 @@ fn sample_tables() {
     };
     for (part, rs) in [("part-0", &recs[..3]), ("part-1", &recs[3..])] {
         write_cases(&out, part, rs, &m).unwrap();
-        write_strobe(&out, part, rs, &m).unwrap();
+        write_strobe(&out, part, rs, None, &m).unwrap();
     }
 }
 

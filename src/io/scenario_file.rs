@@ -66,6 +66,9 @@ struct File {
     chunk_size: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     starts: Option<u32>,
+    /// Strobe samples kept per case in the `strobe` table (all when left out).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    strobe: Option<u32>,
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     set: BTreeMap<String, f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -248,6 +251,7 @@ impl File {
         }
         s.chunk_size = self.chunk_size;
         s.starts = self.starts.unwrap_or(0);
+        s.strobe = self.strobe;
         for (k, v) in &self.set {
             s.params.set(k, *v)?;
         }
@@ -371,6 +375,7 @@ impl File {
             ste: Some(s.model.ste.to_string()),
             chunk_size: s.chunk_size,
             starts: (s.starts > 0).then_some(s.starts),
+            strobe: s.strobe,
             set,
             start: s.start.map(|(x0, v0)| StartFile { x0, v0 }),
             sweep: s.sweep.as_ref().map(|sw| SweepFile {
@@ -463,8 +468,21 @@ pub fn load(path: &Path) -> Result<AnyScenario> {
 pub fn to_toml(s: &Scenario<Gear>, description: Option<&str>) -> String {
     let body = toml::to_string_pretty(&File::from_scenario(s, description))
         .expect("a scenario file serializes");
+    // `strobe` is written only when set; otherwise a commented line among
+    // the top-level keys (before the first table) says it exists.
+    let body = match s.strobe {
+        Some(_) => body,
+        None => {
+            let at = body.find("\n[").map_or(body.len(), |i| i + 1);
+            format!("{}{STROBE_HINT}{}", &body[..at], &body[at..])
+        }
+    };
     format!("# gearscan scenario: edit and run with `gearscan scan FILE`.\n{body}")
 }
+
+/// The commented `strobe` line of a scenario file that keeps every sample.
+const STROBE_HINT: &str = "# strobe = 8  # keep at most 8 strobe samples per case (a periodic case: \
+                           its last period); all when left out\n";
 
 /// The built-in scenario presets: (name, description).
 pub const PRESETS: [(&str, &str); 8] = [
@@ -565,6 +583,35 @@ mod tests {
             let back = parse(&text, Path::new("x.toml")).unwrap();
             assert_eq!(back, AnyScenario::Gear(s), "{name}:\n{text}");
         }
+    }
+
+    #[test]
+    fn strobe_is_read_written_and_hinted() {
+        let AnyScenario::Gear(g) = parse("strobe = 4\n", Path::new("s.toml")).unwrap() else {
+            panic!("a gear scenario")
+        };
+        assert_eq!(g.strobe, Some(4));
+        let text = to_toml(&g, None);
+        assert!(
+            text.contains("\nstrobe = 4\n") && !text.contains(STROBE_HINT),
+            "{text}"
+        );
+        assert_eq!(
+            parse(&text, Path::new("x.toml")).unwrap(),
+            AnyScenario::Gear(g)
+        );
+        let text = to_toml(&preset("default").unwrap(), None);
+        let hint = text.find(STROBE_HINT).expect("the hint");
+        assert!(
+            hint < text.find("\n[").unwrap(),
+            "among the top-level keys:\n{text}"
+        );
+        // Uncommented, it is a top-level key of the file.
+        let on = text.replace("# strobe = 8  #", "strobe = 8  #");
+        let AnyScenario::Gear(g) = parse(&on, Path::new("x.toml")).unwrap() else {
+            panic!("a gear scenario")
+        };
+        assert_eq!(g.strobe, Some(8));
     }
 
     #[test]

@@ -124,13 +124,9 @@ pub fn write_sweep_part<M: Model>(
         .as_ref()
         .and_then(|sw| sw.line.as_ref())
         .map_or("", |a| a.name.as_str());
-    let records = &r.records;
-    let mut strobe = crate::io::schema::line_columns(records, |r| r.strobe.len());
-    strobe.extend(schema::strobe::strobe_columns(records));
-    let mut cases = crate::io::schema::line_columns(records, |_| 1);
-    cases.extend(attractor_columns(s, &r.attractors));
+    let (cases, strobe) = case_tables(s, &r.records, &r.attractors, &meta)?;
     let mut files = vec![
-        schema::cases::write_cases_with(dir, part, cases, records, &meta)?,
+        parquet::write_table(dir, schema::cases::TABLE, part, &cases, &meta)?,
         parquet::write_table(dir, schema::strobe::TABLE, part, &strobe, &meta)?,
         parquet::write_table(
             dir,
@@ -154,6 +150,31 @@ pub fn write_sweep_part<M: Model>(
         files.extend(continuation::write_parts(dir, part, &meta, "omega", c)?);
     }
     Ok(files)
+}
+
+/// The columns of the `cases` and `strobe` tables of a part's `records`,
+/// as the part writers write them: a sweep's `line` and `direction` first,
+/// the `attractors` and `label` of a scenario with starts (`per_record`:
+/// one entry per record), the strobe samples the scenario keeps
+/// ([`schema::strobe::kept`]).
+fn case_tables<M: Model>(
+    s: &Scenario<M>,
+    records: &[CaseRecord<M::Params>],
+    per_record: &[(u32, i64)],
+    meta: &Metadata,
+) -> Result<(Vec<Column>, Vec<Column>)> {
+    let keep = s.strobe;
+    let (mut cases, mut strobe) = match s.sweep {
+        Some(_) => (
+            schema::line_columns(records, |_| 1),
+            schema::line_columns(records, |r| schema::strobe::kept(r, keep).len()),
+        ),
+        None => (Vec::new(), Vec::new()),
+    };
+    cases.extend(attractor_columns(s, per_record));
+    cases.extend(schema::cases::cases_columns(records, meta)?);
+    strobe.extend(schema::strobe::strobe_columns(records, keep));
+    Ok((cases, strobe))
 }
 
 /// The `attractors` and `label` columns of the cases of a scenario with
@@ -208,15 +229,10 @@ pub fn write_grid_part<M: Model>(
         .iter()
         .map(|f| (f.attractors, f.anchor_labels[0]))
         .collect();
+    let (cases, strobe) = case_tables(s, records, &per_record, &meta)?;
     let mut files = vec![
-        schema::cases::write_cases_with(
-            dir,
-            part,
-            attractor_columns(s, &per_record),
-            records,
-            &meta,
-        )?,
-        schema::strobe::write_strobe(dir, part, records, &meta)?,
+        parquet::write_table(dir, schema::cases::TABLE, part, &cases, &meta)?,
+        parquet::write_table(dir, schema::strobe::TABLE, part, &strobe, &meta)?,
     ];
     if s.starts > 0 {
         let keys: Vec<(u64, u32)> = records.iter().map(|r| (r.chain, 0)).collect();

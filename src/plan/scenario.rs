@@ -82,6 +82,15 @@ pub struct Scenario<M: Model = Gear> {
     /// 0: none. Left out of the JSON when 0, so older fingerprints hold.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub starts: u32,
+    /// Strobe samples kept per case in the `strobe` table (`--strobe N`,
+    /// the file's `strobe`): a periodic case of period p keeps its last p
+    /// samples (one whole orbit, whatever N), every other case its last N;
+    /// `None`: all.
+    /// Only the table is trimmed; every analysis sees all samples. Left out
+    /// of the JSON when `None`, so older fingerprints hold, and part of the
+    /// fingerprint otherwise, so a resume with another N is refused.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strobe: Option<u32>,
     /// Continue the periodic orbits of every line's sweeps in ω in the
     /// same run (a scan's `[continuation]` section); left out of the JSON
     /// when off.
@@ -146,6 +155,10 @@ impl Continuation {
     }
 }
 
+/// The largest `--strobe`: as many samples as the most recorded periods
+/// (`--record`), beyond which every sample is kept anyway.
+pub const MAX_STROBE: u32 = 10_000_000;
+
 /// The longest orbit continuation follows: a Newton system of 2n + 1
 /// unknowns per point, dense, stays small.
 pub const MAX_ORBIT_PERIOD: u32 = 64;
@@ -183,6 +196,7 @@ impl<M: Model> Scenario<M> {
             sweep: None,
             chunk_size: None,
             starts: 0,
+            strobe: None,
             continuation: None,
         }
     }
@@ -224,6 +238,17 @@ impl<M: Model> Scenario<M> {
                 what: "starts per point".into(),
                 size: self.starts as usize,
                 limit: MAX_STARTS as usize,
+            });
+        }
+        if let Some(n) = self.strobe
+            && !(1..=MAX_STROBE).contains(&n)
+        {
+            return Err(Error::InvalidValue {
+                name: "strobe".into(),
+                value: n.to_string(),
+                why: format!(
+                    "keeps 1 to {MAX_STROBE} strobe samples per case (leave it out to keep all)"
+                ),
             });
         }
         if self.chunk_size == Some(0) {

@@ -2,7 +2,12 @@
 //! stroboscopic sample (x, x′) at the end of each recorded period. Sweeps
 //! prepend `line` and `direction`. Bifurcation diagrams and Poincaré maps
 //! are queries on it.
+//!
+//! A scenario's `strobe = N` (`--strobe N`) trims the table, and only the
+//! table ([`kept`]): a periodic case keeps its last period, any other its
+//! last N samples, each with its own `k`.
 
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use crate::engine::record::CaseRecord;
@@ -14,19 +19,45 @@ use crate::models::Named;
 /// Name of the table with one row per stroboscopic sample.
 pub const TABLE: &str = "strobe";
 
-/// The columns of the `strobe` table: one row per sample of each record, in
-/// record order, `k` counting a record's samples from 0.
-pub fn strobe_columns<P: Named>(records: &[CaseRecord<P>]) -> Vec<Column> {
-    strobe_columns_by(records, |p| p.get("omega").expect("every model has ω"))
+/// The samples of `r` the table keeps when at most `keep` are asked
+/// (`None`: all): the last `r.period` of a periodic case (one whole orbit,
+/// whatever `keep`), the last `keep` of any other; as indices into
+/// `r.strobe`, which are the rows' `k`.
+pub fn kept<P>(r: &CaseRecord<P>, keep: Option<u32>) -> Range<usize> {
+    let n = r.strobe.len();
+    let want = match keep {
+        None => n,
+        Some(_) if r.period > 0 => r.period as usize,
+        Some(k) => k as usize,
+    };
+    n.saturating_sub(want)..n
+}
+
+/// The columns of the `strobe` table: one row per kept sample ([`kept`])
+/// of each record, in record order, `k` the sample's number within its
+/// record (from 0, so a trimmed record's rows keep their `k`).
+pub fn strobe_columns<P: Named>(records: &[CaseRecord<P>], keep: Option<u32>) -> Vec<Column> {
+    strobe_columns_by(records, keep, |p| {
+        p.get("omega").expect("every model has ω")
+    })
 }
 
 /// [`strobe_columns`] for the records of any model, `omega` giving a
 /// case's forcing frequency.
-pub fn strobe_columns_by<P>(records: &[CaseRecord<P>], omega: impl Fn(&P) -> f64) -> Vec<Column> {
+pub fn strobe_columns_by<P>(
+    records: &[CaseRecord<P>],
+    keep: Option<u32>,
+    omega: impl Fn(&P) -> f64,
+) -> Vec<Column> {
     type Row<'a, P> = (&'a CaseRecord<P>, u32, (f64, f64));
     let rows: Vec<Row<P>> = records
         .iter()
-        .flat_map(|r| (0u32..).zip(&r.strobe).map(move |(k, &s)| (r, k, s)))
+        .flat_map(|r| {
+            let ks = kept(r, keep);
+            (ks.start as u32..)
+                .zip(&r.strobe[ks])
+                .map(move |(k, &s)| (r, k, s))
+        })
         .collect();
     vec![
         Column::of("chain", &rows, |r: &Row<P>| r.0.chain, Values::U64),
@@ -38,14 +69,16 @@ pub fn strobe_columns_by<P>(records: &[CaseRecord<P>], omega: impl Fn(&P) -> f64
     ]
 }
 
-/// Write the strobe samples of `records` as `DIR/strobe/<part>.parquet`.
+/// Write the kept strobe samples ([`kept`]) of `records` as
+/// `DIR/strobe/<part>.parquet`.
 pub fn write_strobe<P: Named>(
     dir: &Path,
     part: &str,
     records: &[CaseRecord<P>],
+    keep: Option<u32>,
     meta: &Metadata,
 ) -> Result<PathBuf> {
-    write_table(dir, TABLE, part, &strobe_columns(records), meta)
+    write_table(dir, TABLE, part, &strobe_columns(records, keep), meta)
 }
 
 /// The strobe rows of one record's samples `samples`, numbered from `k0`
