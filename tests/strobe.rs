@@ -1,6 +1,6 @@
 //! `--strobe N` (issue 15): the `strobe` table keeps one period of each
 //! periodic case and the last N samples of the others, `k` unchanged; every
-//! other table is as without it; bad values and resume.
+//! other table is as without it; bad values, resume and `--dry-run`.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -200,5 +200,44 @@ fn a_resume_with_another_strobe_is_refused() {
     // The same N resumes (nothing left to do).
     let o = short(&["--strobe", "4", "--resume"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // A scenario file's `strobe` is the flag's.
+    let file = d.join("s.toml");
+    std::fs::write(&file, "strobe = 4\n").unwrap();
+    let text = gearscan()
+        .args(["scan", file.to_str().unwrap(), "--dry-run"])
+        .output()
+        .unwrap();
+    assert!(text.status.success());
+    assert!(String::from_utf8_lossy(&text.stdout).contains("with strobe = 4"));
     std::fs::remove_dir_all(&d).unwrap();
+}
+
+/// The bytes per case of the strobe table `--dry-run` prints.
+fn strobe_bytes(dry: &str) -> f64 {
+    let line = dry
+        .lines()
+        .find(|l| l.starts_with("estimated size on disk: "))
+        .unwrap_or_else(|| panic!("no size estimate in {dry}"));
+    let after = line.split(", strobe ").nth(1).expect("strobe bytes");
+    after.split(' ').next().unwrap().parse().expect("a number")
+}
+
+#[test]
+fn a_dry_run_estimates_bytes_on_disk() {
+    let dry = |extra: &[&str]| {
+        let o = gearscan()
+            .args(["scan", "--preset", "default", "--dry-run"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let all = dry(&[]);
+    assert!(all.contains("estimated run time"), "{all}");
+    assert!(all.contains(" bytes per case"), "{all}");
+    let eight = dry(&["--strobe", "8"]);
+    let (a, e) = (strobe_bytes(&all), strobe_bytes(&eight));
+    // About 100 samples of 16 bytes each, against at most 32.
+    assert!(a > 800.0 && e < a / 2.0, "strobe bytes per case {a} vs {e}");
 }

@@ -23,7 +23,7 @@ mod plot;
 mod reference;
 /// kill -9 and resume, Ctrl-C, shards, the Slurm script.
 mod resume;
-/// `--strobe N`: the trimmed strobe table, bad values, resume.
+/// `--strobe N`: the trimmed strobe table, bad values, resume, the dry run's size estimate.
 mod strobe;
 /// Sweeps: Duffing hysteresis vs harmonic balance, grid refinement, lanes, reference sweeps.
 mod sweeps;

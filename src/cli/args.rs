@@ -245,7 +245,8 @@ pub struct RunFlags {
     /// No progress output (the final summary is still printed).
     #[arg(long, short)]
     pub quiet: bool,
-    /// Print the number of cases and chunks and an estimated run time, then stop.
+    /// Print the number of cases and chunks, an estimated run time and
+    /// size on disk, then stop.
     #[arg(long)]
     pub dry_run: bool,
     /// Keep at most N strobe samples per case in the `strobe` table: a

@@ -452,7 +452,8 @@ pub fn status(dir: &Path, verify: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `--dry-run`: the plan and an estimated run time from a short calibration.
+/// `--dry-run`: the plan, and an estimated run time and size on disk from
+/// a short calibration ([`gearscan::jobs::estimate_disk`]).
 pub fn dry_run<M: Model>(
     s: &Scenario<M>,
     shard: (usize, usize),
@@ -463,8 +464,10 @@ pub fn dry_run<M: Model>(
     let mine = gearscan::jobs::scan::shard_chunk_count(chunks, shard);
     let cases = s.cases();
     let my_cases = (cases as f64 * mine as f64 / chunks.max(1) as f64).round() as usize;
-    let (n, secs) = gearscan::jobs::calibrate(s, threads);
+    let cal = gearscan::jobs::calibrate(s, threads);
+    let (n, secs) = (cal.cases, cal.secs);
     let rate = n as f64 / secs.max(1e-9);
+    let disk = gearscan::jobs::estimate_disk(s, &cal.records)?;
     println!(
         "scenario `{}`: {cases} cases in {chunks} chunks",
         escape_controls(&s.name),
@@ -479,10 +482,45 @@ pub fn dry_run<M: Model>(
         "calibration: {n} cases in {secs:.2} s ({rate:.0} cases/s); estimated run time {} (plus jump refinement)",
         human(my_cases as f64 / rate)
     );
+    let kept = match s.strobe {
+        Some(k) => format!(" with strobe = {k}"),
+        None => String::new(),
+    };
+    let starts = if s.starts > 0 {
+        format!(", starts {:.0}", disk.starts_per_case)
+    } else {
+        String::new()
+    };
+    println!(
+        "estimated size on disk: {}, {:.0} bytes per case (cases {:.0}, strobe {:.0} for {:.1} rows{kept}{starts}) \
+         plus {} per chunk; from the {n} calibration cases' tables encoded in memory",
+        human_bytes(disk.bytes(my_cases, mine)),
+        disk.per_case(),
+        disk.cases_per_case,
+        disk.strobe_per_case,
+        disk.strobe_rows_per_case,
+        human_bytes(disk.per_chunk),
+    );
     if let Err(e) = s.check_memory() {
         println!("note: a run would be refused: {e}");
     }
     Ok(())
+}
+
+/// Bytes in B, kB, MB, GB, TB (powers of 1000, as `du --si`).
+fn human_bytes(bytes: f64) -> String {
+    let units = ["B", "kB", "MB", "GB", "TB", "PB"];
+    let mut v = bytes;
+    let mut u = 0;
+    while v >= 1000.0 && u + 1 < units.len() {
+        v /= 1000.0;
+        u += 1;
+    }
+    if u == 0 {
+        format!("{v:.0} B")
+    } else {
+        format!("{v:.1} {}", units[u])
+    }
 }
 
 fn human(secs: f64) -> String {

@@ -147,25 +147,54 @@ fn write_file(
     batch: RecordBatch,
     kv: Vec<(String, String)>,
 ) -> std::result::Result<(), String> {
-    let kv = kv.into_iter().map(|(k, v)| KeyValue::new(k, v)).collect();
-    let props = WriterProperties::builder()
-        .set_compression(Compression::ZSTD(ZstdLevel::default()))
-        .set_key_value_metadata(Some(kv))
-        .set_created_by(format!("gearscan {}", env!("CARGO_PKG_VERSION")))
-        .build();
     let file = OpenOptions::new()
         .write(true)
         .create(true)
         .truncate(true)
         .open(path)
         .map_err(|e| e.to_string())?;
-    let mut writer =
-        ArrowWriter::try_new(file, batch.schema(), Some(props)).map_err(|e| e.to_string())?;
-    writer.write(&batch).map_err(|e| e.to_string())?;
-    // into_inner writes the footer and hands the file back for syncing.
-    let mut file = writer.into_inner().map_err(|e| e.to_string())?;
+    let mut file = encode(file, batch, kv)?;
     file.flush().map_err(|e| e.to_string())?;
     file.sync_all().map_err(|e| e.to_string())
+}
+
+/// Encode `batch` as one Parquet file (ZSTD, `kv` in its footer) into
+/// `sink`, which is handed back after the footer: the one encoder of every
+/// table file, and of [`encoded_len`].
+fn encode<W: Write + Send>(
+    sink: W,
+    batch: RecordBatch,
+    kv: Vec<(String, String)>,
+) -> std::result::Result<W, String> {
+    let kv = kv.into_iter().map(|(k, v)| KeyValue::new(k, v)).collect();
+    let props = WriterProperties::builder()
+        .set_compression(Compression::ZSTD(ZstdLevel::default()))
+        .set_key_value_metadata(Some(kv))
+        .set_created_by(format!("gearscan {}", env!("CARGO_PKG_VERSION")))
+        .build();
+    let mut writer =
+        ArrowWriter::try_new(sink, batch.schema(), Some(props)).map_err(|e| e.to_string())?;
+    writer.write(&batch).map_err(|e| e.to_string())?;
+    // into_inner writes the footer and hands the sink back.
+    writer.into_inner().map_err(|e| e.to_string())
+}
+
+/// The size in bytes of the file [`write_table`] would write for `columns`
+/// and `meta`, encoded in memory by the same writer (nothing touches the
+/// disk): what `--dry-run` measures its size estimate with. Errors as
+/// [`write_table`] does for columns of different lengths or names.
+pub fn encoded_len(table: &str, columns: &[Column], meta: &Metadata) -> Result<usize> {
+    let fail = |why: String| Error::Write {
+        path: PathBuf::from(format!("{table} (in memory)")),
+        why,
+    };
+    let kv = meta
+        .key_values()
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
+    let batch = record_batch(columns).map_err(fail)?;
+    Ok(encode(Vec::new(), batch, kv).map_err(fail)?.len())
 }
 
 /// Make a rename durable by syncing its folder (best effort: not every

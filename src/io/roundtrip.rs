@@ -279,6 +279,16 @@ fn a_trimmed_strobe_keeps_one_period_or_the_last_n_with_their_k() {
 }
 
 #[test]
+fn encoded_len_is_the_written_file_size() {
+    let dir = TempDir::new();
+    let recs: Vec<_> = (0..4).map(record).collect();
+    let cols = crate::io::schema::strobe::strobe_columns(&recs, None);
+    let path = write_table(&dir.0, "strobe", "p", &cols, &meta(1)).unwrap();
+    let len = encoded_len("strobe", &cols, &meta(1)).unwrap();
+    assert_eq!(len as u64, fs::metadata(&path).unwrap().len());
+}
+
+#[test]
 fn extra_columns_come_first() {
     let dir = TempDir::new();
     let recs: Vec<_> = (0..2).map(record).collect();

@@ -242,9 +242,20 @@ pub fn write_grid_part<M: Model>(
     Ok(files)
 }
 
+/// What a short calibration run measured ([`calibrate`]).
+#[derive(Debug)]
+pub struct Calibration<P> {
+    /// Cases run.
+    pub cases: usize,
+    /// Their wall time, in seconds.
+    pub secs: f64,
+    /// Their records, for [`estimate_disk`].
+    pub records: Vec<CaseRecord<P>>,
+}
+
 /// Time a small sample of the scenario's cases (every lane of every thread
-/// busy once); returns (cases, seconds).
-pub fn calibrate<M: Model>(s: &Scenario<M>, threads: usize) -> (usize, f64) {
+/// busy once), keeping their records.
+pub fn calibrate<M: Model>(s: &Scenario<M>, threads: usize) -> Calibration<M::Params> {
     let threads = if threads == 0 {
         rayon::current_num_threads()
     } else {
@@ -262,8 +273,10 @@ pub fn calibrate<M: Model>(s: &Scenario<M>, threads: usize) -> (usize, f64) {
     let n = (threads * crate::lanes::WIDTH).min(total.max(1));
     let chains: Vec<Chain<M::Params>> = (0..n)
         .map(|k| {
-            // Spread the sample evenly over the cases.
-            let i = (k as u128 * total as u128 / n as u128) as usize;
+            // Spread the sample evenly over the cases, each a bit further
+            // into its stretch (of a sweep map: not every line's first ω).
+            let (k, total, n) = (k as u128, total as u128, n as u128);
+            let i = (k * total / n + k * total / (n * n)) as usize;
             let p: M::Params = match plan::sweep_point(s, i) {
                 Some(p) => p,
                 None => plan::grid_case(s, i),
@@ -272,6 +285,102 @@ pub fn calibrate<M: Model>(s: &Scenario<M>, threads: usize) -> (usize, f64) {
         })
         .collect();
     let t = Instant::now();
-    batch::collect::<crate::lanes::Wide, _>(&model(s), &s.settings, &chains, threads);
-    (n, t.elapsed().as_secs_f64())
+    let records = batch::collect::<crate::lanes::Wide, _>(&model(s), &s.settings, &chains, threads);
+    Calibration {
+        cases: n,
+        secs: t.elapsed().as_secs_f64(),
+        records,
+    }
+}
+
+/// Bytes on disk of a run's tables, estimated by [`estimate_disk`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DiskEstimate {
+    /// Bytes per case in the `cases` table.
+    pub cases_per_case: f64,
+    /// Bytes per case in the `strobe` table, with the samples the scenario
+    /// keeps (`strobe`).
+    pub strobe_per_case: f64,
+    /// Strobe rows per case.
+    pub strobe_rows_per_case: f64,
+    /// Bytes per case in the `starts` table (0 without starts).
+    pub starts_per_case: f64,
+    /// Bytes of a chunk's files without rows (schemas, footers with the
+    /// scenario): one file per table of each chunk.
+    pub per_chunk: f64,
+}
+
+impl DiskEstimate {
+    /// Bytes per case over all tables, the files' fixed part aside.
+    pub fn per_case(&self) -> f64 {
+        self.cases_per_case + self.strobe_per_case + self.starts_per_case
+    }
+
+    /// Bytes of `cases` cases in `chunks` chunks.
+    pub fn bytes(&self, cases: usize, chunks: usize) -> f64 {
+        cases as f64 * self.per_case() + chunks as f64 * self.per_chunk
+    }
+}
+
+/// Estimate the bytes a run of `s` writes from sample `records` (a
+/// [`Calibration`]'s): their `cases` and `strobe` tables are built as a
+/// chunk's part writers build them and encoded in memory by the one table
+/// writer ([`parquet::encoded_len`]), once with all the records and once
+/// with the first half. The difference per record of the second half is
+/// the bytes per case; the rest of the files is the fixed part of each
+/// chunk's files (a sweep's `jumps` and `windows` files counted as an empty
+/// `strobe` file each, their few rows aside, a `starts` file as a `cases`
+/// file); a `starts` row is counted as a `cases` row. A small sample of
+/// dissimilar cases compresses worse than a chunk of neighbours, so the
+/// `cases` bytes tend to be overestimated; the `strobe` bytes, mostly
+/// (x, x′) pairs that hardly compress, follow the sample's mix of periodic
+/// and other cases. Nothing of the scan is built. Errors only if a table
+/// cannot be encoded.
+pub fn estimate_disk<M: Model>(
+    s: &Scenario<M>,
+    records: &[CaseRecord<M::Params>],
+) -> Result<DiskEstimate> {
+    let meta = metadata(s);
+    let per_record = vec![(1, 0); records.len()];
+    let size = |records: &[CaseRecord<M::Params>], per: &[(u32, i64)]| -> Result<(f64, f64)> {
+        let (cases, strobe) = case_tables(s, records, per, &meta)?;
+        Ok((
+            parquet::encoded_len(schema::cases::TABLE, &cases, &meta)? as f64,
+            parquet::encoded_len(schema::strobe::TABLE, &strobe, &meta)? as f64,
+        ))
+    };
+    let n = records.len();
+    // The marginal bytes of the sample's second half over its first: what
+    // each file has anyway (schema, footer, a column chunk per column)
+    // cancels out, and is counted once per chunk.
+    let half = n / 2;
+    let (base_cases, base_strobe) = size(&records[..half], &per_record[..half])?;
+    let (cases, strobe) = size(records, &per_record)?;
+    let more = (n - half).max(1) as f64;
+    let cases_per_case = (cases - base_cases).max(0.0) / more;
+    let strobe_per_case = (strobe - base_strobe).max(0.0) / more;
+    let empty_strobe = size(&[], &[])?.1;
+    let fixed_cases = (cases - n as f64 * cases_per_case).max(0.0);
+    let fixed_strobe = (strobe - n as f64 * strobe_per_case).max(0.0);
+    let rows: usize = records
+        .iter()
+        .map(|r| schema::strobe::kept(r, s.strobe).len())
+        .sum();
+    // Start rows per case: N per parameter point, which a two-way sweep's
+    // up- and down-case share.
+    let points_per_case = match &s.sweep {
+        Some(sw) if sw.direction == crate::plan::range::Direction::Both => 0.5,
+        _ => 1.0,
+    };
+    // Beside `cases` and `strobe`: a sweep's `jumps` and `windows`, and a
+    // `starts` file with starts.
+    let sweep_files = if s.sweep.is_some() { 2.0 } else { 0.0 };
+    let starts_files = if s.starts > 0 { 1.0 } else { 0.0 };
+    Ok(DiskEstimate {
+        cases_per_case,
+        strobe_per_case,
+        strobe_rows_per_case: rows as f64 / n.max(1) as f64,
+        starts_per_case: cases_per_case * s.starts as f64 * points_per_case,
+        per_chunk: (1.0 + starts_files) * fixed_cases + fixed_strobe + sweep_files * empty_strobe,
+    })
 }
