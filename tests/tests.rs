@@ -7,6 +7,9 @@ mod basins;
 mod cli;
 /// Case builders, runners, the bitwise record comparison, the binary and table checks.
 mod common;
+/// Compaction: merged files, resume and shards across it, kill -9 at any
+/// write of it, a large scan compacting itself.
+mod compact;
 /// Crossing-aware DP5 vs plain: agreement, invariants, evaluations, lanes.
 mod crossings;
 /// Ensembles of first-order flows: lanes vs scalar, orders, pendulum, `ensemble`.

@@ -1002,17 +1002,7 @@ fn a_run_killed_at_any_rename_or_fsync_resumes_to_the_same_tables() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let text = std::fs::read_to_string(&log).unwrap();
-    let count = |call: &str| {
-        text.lines()
-            .filter(|l| {
-                !l.contains("resumed")
-                    && l.split_whitespace()
-                        .nth(1)
-                        .is_some_and(|c| c.starts_with(&format!("{call}(")))
-            })
-            .count()
-    };
+    let count = |call: &str| crate::common::count_calls(&log, call);
     let mut kills = 0;
     for call in FAULT_CALLS {
         for when in 1..=count(call) {

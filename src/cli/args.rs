@@ -30,6 +30,9 @@ pub enum Command {
     Presets(PresetsArgs),
     /// Progress of a (sharded) scan from its output directory's manifests.
     Status(StatusArgs),
+    /// Merge a scan directory's chunk files into about a thousand files per
+    /// table (done by itself at the end of a scan of over 1000 chunks).
+    Compact(CompactArgs),
     /// Basins of attraction over a grid of initial conditions (at one ω or across a range).
     Basin(BasinArgs),
     /// Bifurcation diagram in ω: strobe samples of up- and down-sweeps.
@@ -307,6 +310,16 @@ pub struct StatusArgs {
     /// and checksums their manifest recorded; exit 2 on any damage.
     #[arg(long)]
     pub verify: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct CompactArgs {
+    /// A scan's output directory (no run may be writing into it).
+    pub dir: PathBuf,
+    /// Cases per merged file, at least [default: 1000, or more so that a
+    /// table has at most 1000 files].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000_000))]
+    pub min_cases: Option<u64>,
 }
 
 /// Flags shared by `sweep` and `scan`.

@@ -45,6 +45,18 @@ pub fn run(command: Command) -> anyhow::Result<()> {
             with_scenario!(&s, |s| write_run("scan", s, &out, a.case.threads, &a.run))
         }
         Command::Status(a) => report::status(&a.dir, a.verify),
+        Command::Compact(a) => {
+            let t = std::time::Instant::now();
+            let r = gearscan::io::compact::compact(
+                &a.dir,
+                gearscan::io::compact::Options {
+                    min_cases: a.min_cases.map(|n| n as usize),
+                    only_if_complete: false,
+                },
+            )?;
+            report::compaction(&r, t.elapsed());
+            Ok(())
+        }
         Command::Presets(a) => report::presets(a.name.as_deref()),
         Command::Basin(a) => {
             let (s, spec) = a.scenario()?;

@@ -391,6 +391,45 @@ pub fn outcome<M: Model>(
         "chunks: {} written now, {} of {} finished{shard_note}",
         o.chunks_written, o.chunks_finished, o.chunks_total
     );
+    match &o.compacted {
+        Some(gearscan::jobs::scan::Compaction::Done(r, t)) => compaction(r, *t),
+        Some(gearscan::jobs::scan::Compaction::Left(why)) => {
+            println!("compaction left to the last shard to finish ({why})")
+        }
+        None => {}
+    }
+}
+
+/// What a compaction did, in two lines (or one when there was nothing to
+/// merge).
+pub fn compaction(r: &gearscan::io::compact::Report, t: std::time::Duration) {
+    for s in &r.settled {
+        println!("settled: {s}");
+    }
+    if r.groups == 0 {
+        println!(
+            "compaction: nothing to merge ({} finished chunks stay in their own files)",
+            r.loose
+        );
+        return;
+    }
+    let mb = |b: u64| b as f64 / 1e6;
+    println!(
+        "compaction: {} chunks merged into {} files per table (at least {} cases each) in {:.1} s; {} files ({:.1} MB) became {} ({:.1} MB){}",
+        r.chunks,
+        r.groups,
+        r.min_cases,
+        t.as_secs_f64(),
+        r.files_before,
+        mb(r.bytes_before),
+        r.files_after,
+        mb(r.bytes_after),
+        if r.loose > 0 {
+            format!("; {} finished chunks stay in their own files", r.loose)
+        } else {
+            String::new()
+        }
+    );
 }
 
 /// `gearscan status DIR`; a directory with damaged manifests is reported
@@ -398,10 +437,12 @@ pub fn outcome<M: Model>(
 pub fn status(dir: &Path, verify: bool) -> anyhow::Result<()> {
     let mut st = gearscan::io::manifest::status(dir)?;
     if verify {
-        // Every finished chunk's files against its manifest's sums.
+        // Every finished chunk's files against its manifest's sums (merged
+        // chunks against their group's, below).
         let bad: Vec<(usize, String)> = st
             .finished
             .iter()
+            .filter(|&&c| st.compacted.group_of(c).is_none())
             .filter_map(|&c| {
                 gearscan::io::manifest::chunk_damage(dir, &st.manifests, c).map(|why| (c, why))
             })
@@ -411,6 +452,21 @@ pub fn status(dir: &Path, verify: bool) -> anyhow::Result<()> {
             st.damage.push(format!("chunk {c}: {why}"));
         }
     }
+    // An interrupted compaction is named on every status; damaged merged
+    // files are found with --verify.
+    let unsettled = gearscan::io::manifest::unsettled(dir, &st.compacted, verify);
+    for g in &st.compacted.groups {
+        if unsettled
+            .iter()
+            .any(|u| u.starts_with(&format!("merged chunks {}..={}:", g.first, g.last)))
+        {
+            for c in g.first..=g.last {
+                st.finished.remove(&c);
+            }
+        }
+    }
+    let settle_note = !unsettled.is_empty();
+    st.damage.extend(unsettled);
     let total = st.info.chunks;
     println!(
         "scan `{}` (fingerprint {}), {} cases in {} chunks",
@@ -427,6 +483,13 @@ pub fn status(dir: &Path, verify: bool) -> anyhow::Result<()> {
             m.shards,
             m.finished.len(),
             mine
+        );
+    }
+    if !st.compacted.groups.is_empty() {
+        println!(
+            "  merged: {} chunks in {} files per table (chunk-AAAAAA-BBBBBB.parquet)",
+            st.compacted.chunks().count(),
+            st.compacted.groups.len()
         );
     }
     for d in &st.damage {
@@ -447,8 +510,13 @@ pub fn status(dir: &Path, verify: bool) -> anyhow::Result<()> {
         return Err(gearscan::error::Error::OutputDir {
             path: dir.into(),
             why: format!(
-                "is damaged: {} problem(s) listed above, not counted; `--resume` redoes damaged chunks",
-                st.damage.len()
+                "is damaged: {} problem(s) listed above, not counted; {}",
+                st.damage.len(),
+                if settle_note {
+                    "`gearscan compact` settles an interrupted compaction, `--resume` redoes damaged chunks"
+                } else {
+                    "`--resume` redoes damaged chunks"
+                }
             ),
         }
         .into());

@@ -159,6 +159,15 @@ pub fn chunk_damage(dir: &Path, manifests: &[Manifest], id: usize) -> Option<Str
 }
 
 impl Manifest {
+    /// Write this manifest into scan directory `dir`, atomically.
+    pub fn save(&self, dir: &Path) -> Result<()> {
+        let text = serde_json::to_string_pretty(self).expect("serializes");
+        write_atomic(
+            &manifest_path(dir, self.shard, self.shards),
+            text.as_bytes(),
+        )
+    }
+
     /// What is wrong with this manifest of a scan of `chunks` chunks with
     /// `fingerprint`, if anything: a shard that is none (`"shards": 0`,
     /// shard ≥ shards), another scenario's fingerprint, or chunk ids beyond
@@ -201,6 +210,257 @@ impl Manifest {
         }
         None
     }
+}
+
+// Merged chunks: what compaction (`crate::io::compact`) leaves, read by
+// every opener of a scan directory.
+
+/// The file listing the merged groups.
+pub const COMPACTED_FILE: &str = "manifest-compacted.json";
+
+/// The merged groups of a scan directory.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Compacted {
+    pub fingerprint: String,
+    /// In chunk order, not overlapping.
+    pub groups: Vec<Group>,
+}
+
+/// Chunks `first..=last` merged into one file per table.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Group {
+    pub first: usize,
+    pub last: usize,
+    pub files: Vec<FileSum>,
+}
+
+impl Group {
+    /// The file part name of the group's files.
+    pub fn part(&self) -> String {
+        merged_part(self.first, self.last)
+    }
+
+    /// What is wrong with the group's files in `dir`, if anything.
+    pub fn damage(&self, dir: &Path) -> Option<String> {
+        self.files.iter().find_map(|f| f.check(dir))
+    }
+}
+
+/// The file part name of merged chunks `first..=last`.
+pub fn merged_part(first: usize, last: usize) -> String {
+    format!("chunk-{first:06}-{last:06}")
+}
+
+/// The chunks `(first, last)` of a merged file's name
+/// (`chunk-AAAAAA-BBBBBB.parquet`), if it is one.
+pub fn parse_part(name: &str) -> Option<(usize, usize)> {
+    let (a, b) = name
+        .strip_prefix("chunk-")?
+        .strip_suffix(".parquet")?
+        .split_once('-')?;
+    let digits = |d: &str| !d.is_empty() && d.bytes().all(|c| c.is_ascii_digit());
+    (digits(a) && digits(b)).then(|| Some((a.parse().ok()?, b.parse().ok()?)))?
+}
+
+impl Compacted {
+    /// The group holding chunk `c`, if any.
+    pub fn group_of(&self, c: usize) -> Option<&Group> {
+        let i = self.groups.partition_point(|g| g.last < c);
+        self.groups.get(i).filter(|g| g.first <= c)
+    }
+
+    /// Every chunk of every group.
+    pub fn chunks(&self) -> impl Iterator<Item = usize> + '_ {
+        self.groups.iter().flat_map(|g| g.first..=g.last)
+    }
+
+    /// What is wrong with this list for a scan of `chunks` chunks with
+    /// `fingerprint`, if anything: another scenario, groups out of order,
+    /// overlapping or beyond the scan.
+    pub fn damage(&self, fingerprint: &str, chunks: usize) -> Option<String> {
+        if self.fingerprint != fingerprint {
+            return Some(format!(
+                "{COMPACTED_FILE} is of another scenario (fingerprint {})",
+                self.fingerprint
+            ));
+        }
+        let mut next = 0;
+        for g in &self.groups {
+            if g.first < next || g.last < g.first || g.last >= chunks {
+                return Some(format!(
+                    "{COMPACTED_FILE} lists chunks {}..={} out of order, overlapping or beyond the scan's {chunks}",
+                    g.first, g.last
+                ));
+            }
+            next = g.last + 1;
+        }
+        None
+    }
+}
+
+/// The merged groups of `dir` (none listed: an empty list).
+pub fn read_compacted(dir: &Path, fingerprint: &str) -> Result<Compacted> {
+    let path = dir.join(COMPACTED_FILE);
+    if !path.exists() {
+        return Ok(Compacted {
+            fingerprint: fingerprint.into(),
+            groups: Vec::new(),
+        });
+    }
+    let text = fs::read_to_string(&path).map_err(|e| Error::OutputDir {
+        path: path.clone(),
+        why: format!("cannot be read: {e}"),
+    })?;
+    serde_json::from_str(&text).map_err(|e| Error::OutputDir {
+        path,
+        why: format!("is not a gearscan file: {e}"),
+    })
+}
+
+pub fn write_compacted(dir: &Path, c: &Compacted) -> Result<()> {
+    let text = serde_json::to_string_pretty(c).expect("serializes");
+    write_atomic(&dir.join(COMPACTED_FILE), text.as_bytes())
+}
+
+pub fn remove_if_there(path: &Path) -> Result<bool> {
+    match fs::remove_file(path) {
+        Ok(()) => Ok(true),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(false),
+        Err(e) => Err(Error::Write {
+            path: path.into(),
+            why: format!("cannot be removed: {e}"),
+        }),
+    }
+}
+
+pub fn sync_folders(dir: &Path) {
+    for t in TABLE_DIRS {
+        if let Ok(d) = fs::File::open(dir.join(t)) {
+            let _ = d.sync_all();
+        }
+    }
+}
+
+/// What is left of an interrupted compaction in `dir` (or, with `verify`,
+/// damaged in its merged files), one line each; empty when there is
+/// nothing to settle. Without `verify` only names are looked at; with it
+/// every merged file is read once.
+pub fn unsettled(dir: &Path, compacted: &Compacted, verify: bool) -> Vec<String> {
+    let mut out = Vec::new();
+    for g in &compacted.groups {
+        let why = if verify {
+            g.damage(dir)
+        } else {
+            g.files
+                .iter()
+                .find(|f| !dir.join(&f.path).is_file())
+                .map(|f| format!("{} is missing", f.path))
+        };
+        if let Some(why) = why {
+            out.push(format!("merged chunks {}..={}: {why}", g.first, g.last));
+        }
+    }
+    for t in TABLE_DIRS {
+        let Ok(it) = fs::read_dir(dir.join(t)) else {
+            continue;
+        };
+        let mut names: Vec<String> = it
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        for n in names {
+            if let Some(g) = parse_part(&n) {
+                if compacted.groups.iter().all(|x| (x.first, x.last) != g) {
+                    out.push(format!("{t}/{n} is a merged file no group lists"));
+                }
+            } else if let Some(c) = chunk_id(&n)
+                && compacted.group_of(c).is_some()
+            {
+                out.push(format!("{t}/{n} is also in a merged file"));
+            }
+        }
+    }
+    out
+}
+
+/// The chunk id of a chunk file's name (`chunk-NNNNNN.parquet`).
+fn chunk_id(name: &str) -> Option<usize> {
+    let d = name.strip_prefix("chunk-")?.strip_suffix(".parquet")?;
+    (!d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
+        .then(|| d.parse().ok())
+        .flatten()
+}
+
+/// Finish or undo an interrupted compaction of `dir`; the caller holds the
+/// directory alone. A group whose files are all intact stands: leftover
+/// chunk files of its chunks are removed. A damaged group is dropped and
+/// its files removed: its chunks fall back to their own files where those
+/// are intact, and are done again by a resume otherwise. Merged files no
+/// group lists are removed. Returns what it did, one line each.
+pub fn settle(
+    dir: &Path,
+    compacted: &mut Compacted,
+    manifests: &mut [Manifest],
+) -> Result<Vec<String>> {
+    let mut said = Vec::new();
+    let (keep, drop): (Vec<Group>, Vec<Group>) = std::mem::take(&mut compacted.groups)
+        .into_iter()
+        .partition(|g| g.damage(dir).is_none());
+    compacted.groups = keep;
+    if !drop.is_empty() {
+        // Listed no more before its files go: an interruption leaves
+        // unlisted merged files, which the next settling removes.
+        write_compacted(dir, compacted)?;
+        for g in &drop {
+            said.push(format!(
+                "merged chunks {}..={} were damaged ({}) and are removed",
+                g.first,
+                g.last,
+                g.damage(dir).unwrap_or_default()
+            ));
+        }
+    }
+    let listed: BTreeSet<(usize, usize)> =
+        compacted.groups.iter().map(|g| (g.first, g.last)).collect();
+    let mut removed = 0;
+    for t in TABLE_DIRS {
+        let Ok(it) = fs::read_dir(dir.join(t)) else {
+            continue;
+        };
+        for e in it.flatten() {
+            let n = e.file_name().to_string_lossy().into_owned();
+            let stale = match (parse_part(&n), chunk_id(&n)) {
+                (Some(g), _) => !listed.contains(&g),
+                (None, Some(c)) => compacted.group_of(c).is_some(),
+                _ => false,
+            };
+            if stale && remove_if_there(&e.path())? {
+                removed += 1;
+            }
+        }
+    }
+    if removed > 0 {
+        sync_folders(dir);
+        said.push(format!(
+            "{removed} file(s) of an interrupted compaction removed"
+        ));
+    }
+    forget_merged(dir, compacted, manifests)?;
+    Ok(said)
+}
+
+/// Drop the sums of merged chunks from the shard manifests (their files
+/// are gone); the chunks stay listed as finished.
+pub fn forget_merged(dir: &Path, compacted: &Compacted, manifests: &mut [Manifest]) -> Result<()> {
+    for m in manifests.iter_mut() {
+        let before = m.files.len();
+        m.files.retain(|&c, _| compacted.group_of(c).is_none());
+        if m.files.len() != before {
+            m.save(dir)?;
+        }
+    }
+    Ok(())
 }
 
 /// Write `bytes` to `path` atomically: temporary name, sync, rename, sync
@@ -292,6 +552,8 @@ pub struct ScanDir {
     manifest: Manifest,
     /// Every shard's manifest as it was when the directory was opened.
     manifests: Vec<Manifest>,
+    /// The chunks merged by compaction (all intact: settled when opened).
+    compacted: Compacted,
     /// Held for the run: no other writer of this directory (or shard).
     _lock: crate::io::lock::DirLock,
 }
@@ -378,6 +640,7 @@ fn is_scan_file(name: &str) -> bool {
                 .all(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
         });
     name == SCENARIO_FILE
+        || name == COMPACTED_FILE
         || manifest
         || crate::io::lock::is_lock_file(name)
         || temp::parse(name).is_some()
@@ -390,7 +653,7 @@ fn is_chunk_file(name: &str) -> bool {
         .strip_prefix("chunk-")
         .and_then(|r| r.strip_suffix(".parquet"))
         .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()));
-    chunk || temp::parse(name).is_some()
+    chunk || parse_part(name).is_some() || temp::parse(name).is_some()
 }
 
 /// The first entry of scan directory `dir` (or of its table and plot
@@ -461,6 +724,10 @@ impl ScanDir {
             ..Manifest::default()
         };
         let mut manifests = Vec::new();
+        let mut compacted = Compacted {
+            fingerprint: info.fingerprint.clone(),
+            groups: Vec::new(),
+        };
         let foreign = |f: PathBuf| {
             refuse(format!(
                 "holds {}, which gearscan did not write; move it away or choose a new --out",
@@ -528,20 +795,46 @@ impl ScanDir {
                     own = m.clone();
                 }
             }
+            compacted = read_compacted(dir, &info.fingerprint)?;
+            if let Some(why) = compacted.damage(&info.fingerprint, info.chunks) {
+                return Err(refuse(format!("is damaged: {why}")));
+            }
             let sharded = mode.shards > 1;
             if !mode.resume && (!sharded || !own.finished.is_empty()) {
-                let done: BTreeSet<_> = manifests.iter().flat_map(|m| &m.finished).collect();
+                let done: BTreeSet<_> = manifests
+                    .iter()
+                    .flat_map(|m| m.finished.iter().copied())
+                    .chain(compacted.chunks())
+                    .collect();
                 return Err(refuse(format!(
                     "already holds this scan ({} of {} chunks done); add --resume to continue it, or choose a new --out",
                     done.len(),
                     old.chunks
                 )));
             }
+            clean_stale_temporaries(dir);
+            if sharded {
+                // Settling touches every shard's files: only a writer
+                // holding the directory alone may.
+                if let Some(why) = unsettled(dir, &compacted, true).first() {
+                    return Err(refuse(format!(
+                        "holds an interrupted compaction ({why}); run `gearscan compact` on it, with no shard running, then resume"
+                    )));
+                }
+            } else {
+                settle(dir, &mut compacted, &mut manifests)?;
+                if let Some(m) = manifests
+                    .iter()
+                    .find(|m| m.shard == mode.shard && m.shards == mode.shards)
+                {
+                    own = m.clone();
+                }
+            }
             finished = manifests
                 .iter()
                 .flat_map(|m| m.finished.iter().copied())
+                .chain(compacted.chunks())
                 .collect();
-            clean_stale_temporaries(dir);
         }
         Ok(ScanDir {
             dir: dir.into(),
@@ -549,6 +842,7 @@ impl ScanDir {
             finished,
             manifest: own,
             manifests,
+            compacted,
             _lock: lock,
         })
     }
@@ -556,6 +850,9 @@ impl ScanDir {
     /// What is wrong with finished chunk `id`'s files, if anything
     /// ([`chunk_damage`]).
     pub fn damage(&self, id: usize) -> Option<String> {
+        if self.is_merged(id) {
+            return None;
+        }
         chunk_damage(&self.dir, &self.manifests, id)
     }
 
@@ -569,9 +866,18 @@ impl ScanDir {
         self.manifest.files.insert(id, sums);
         self.manifest.finished.insert(id);
         self.finished.insert(id);
-        let path = manifest_path(&self.dir, self.manifest.shard, self.manifest.shards);
-        let text = serde_json::to_string_pretty(&self.manifest).expect("serializes");
-        write_atomic(&path, text.as_bytes())
+        self.manifest.save(&self.dir)
+    }
+
+    /// True when chunk `id` is in a merged file ([`crate::io::compact`]).
+    pub fn is_merged(&self, id: usize) -> bool {
+        self.compacted.group_of(id).is_some()
+    }
+
+    /// The directory's exclusive lock, held by an unsharded run (shards
+    /// hold it shared): what compaction at the end of a run needs.
+    pub fn exclusive_lock(&self) -> Option<&crate::io::lock::DirLock> {
+        (self.manifest.shards <= 1).then_some(&self._lock)
     }
 }
 
@@ -584,6 +890,8 @@ pub struct DirStatus {
     pub finished: BTreeSet<usize>,
     /// What is wrong with the other manifests, one line each.
     pub damage: Vec<String>,
+    /// The chunks merged by compaction.
+    pub compacted: Compacted,
 }
 
 /// Read the progress of the scan in `dir`; manifests that cannot be sound
@@ -600,14 +908,71 @@ pub fn status(dir: &Path) -> Result<DirStatus> {
         .iter()
         .filter_map(|m| m.damage(&info.fingerprint, info.chunks))
         .collect();
+    let mut damage: Vec<String> = damage;
+    let compacted = read_compacted(dir, &info.fingerprint)?;
+    if let Some(why) = compacted.damage(&info.fingerprint, info.chunks) {
+        damage.push(why);
+    }
     let finished = manifests
         .iter()
         .flat_map(|m| m.finished.iter().copied())
+        .chain(compacted.chunks())
         .collect();
     Ok(DirStatus {
         info,
         manifests,
         finished,
         damage,
+        compacted,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn merged_file_names() {
+        assert_eq!(merged_part(3, 17), "chunk-000003-000017");
+        assert_eq!(parse_part("chunk-000003-000017.parquet"), Some((3, 17)));
+        assert_eq!(parse_part("chunk-000003.parquet"), None);
+        assert_eq!(parse_part("chunk-00000x-000017.parquet"), None);
+        assert_eq!(chunk_id("chunk-000003.parquet"), Some(3));
+        assert_eq!(chunk_id("chunk-000003-000017.parquet"), None);
+        // A merged file sorts where its first chunk's file would.
+        let mut names = [
+            "chunk-000004.parquet",
+            "chunk-000000-000003.parquet",
+            "chunk-000008-000009.parquet",
+            "chunk-000005.parquet",
+        ];
+        names.sort();
+        assert_eq!(names[0], "chunk-000000-000003.parquet");
+        assert_eq!(names[3], "chunk-000008-000009.parquet");
+    }
+
+    #[test]
+    fn groups_are_found_by_chunk_and_checked_for_order() {
+        let g = |first, last| Group {
+            first,
+            last,
+            files: Vec::new(),
+        };
+        let c = Compacted {
+            fingerprint: "f".into(),
+            groups: vec![g(0, 3), g(6, 6), g(7, 9)],
+        };
+        assert_eq!(c.group_of(2).map(|g| g.first), Some(0));
+        assert!(c.group_of(4).is_none() && c.group_of(10).is_none());
+        assert_eq!(c.group_of(8).map(|g| g.first), Some(7));
+        assert_eq!(c.chunks().count(), 8);
+        assert!(c.damage("f", 10).is_none());
+        assert!(c.damage("f", 9).is_some());
+        assert!(c.damage("g", 10).is_some());
+        let overlap = Compacted {
+            fingerprint: "f".into(),
+            groups: vec![g(0, 3), g(3, 5)],
+        };
+        assert!(overlap.damage("f", 10).is_some());
+    }
 }

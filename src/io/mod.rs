@@ -2,6 +2,7 @@
 //! manifest of a result directory, the lock of its writer, and the
 //! temporaries every file is written under.
 
+pub mod compact;
 pub mod lock;
 pub mod manifest;
 pub mod parquet;

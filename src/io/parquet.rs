@@ -166,17 +166,134 @@ fn encode<W: Write + Send>(
     batch: RecordBatch,
     kv: Vec<(String, String)>,
 ) -> std::result::Result<W, String> {
-    let kv = kv.into_iter().map(|(k, v)| KeyValue::new(k, v)).collect();
-    let props = WriterProperties::builder()
-        .set_compression(Compression::ZSTD(ZstdLevel::default()))
-        .set_key_value_metadata(Some(kv))
-        .set_created_by(format!("gearscan {}", env!("CARGO_PKG_VERSION")))
-        .build();
-    let mut writer =
-        ArrowWriter::try_new(sink, batch.schema(), Some(props)).map_err(|e| e.to_string())?;
+    let mut writer = ArrowWriter::try_new(sink, batch.schema(), Some(properties(kv)))
+        .map_err(|e| e.to_string())?;
     writer.write(&batch).map_err(|e| e.to_string())?;
     // into_inner writes the footer and hands the sink back.
     writer.into_inner().map_err(|e| e.to_string())
+}
+
+/// Rows per row group of a compacted file ([`concat()`]): DuckDB skips a row
+/// group by its min/max statistics, so row groups of rows in scan order let
+/// a filter on an axis read a few of them, not the table.
+pub const ROW_GROUP_ROWS: usize = 64 * 1024;
+
+/// How every table file is written: ZSTD, `kv` in the footer, row groups of
+/// at most [`ROW_GROUP_ROWS`] rows (a chunk's file is one row group).
+fn properties(kv: Vec<(String, String)>) -> WriterProperties {
+    let kv = kv.into_iter().map(|(k, v)| KeyValue::new(k, v)).collect();
+    WriterProperties::builder()
+        .set_compression(Compression::ZSTD(ZstdLevel::default()))
+        .set_key_value_metadata(Some(kv))
+        .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
+        .set_created_by(format!("gearscan {}", env!("CARGO_PKG_VERSION")))
+        .build()
+}
+
+/// Write the rows of the Parquet files `inputs` (files of one table, in
+/// the order given) as the one file `output`, with the first input's
+/// columns and key-value metadata: what compaction turns many chunk files
+/// into. Like [`write_table`], the file is written under a temporary name,
+/// synced and renamed into place; returns its row count.
+///
+/// Errors ([`Error::Write`], naming the file) if there are no inputs, an
+/// input cannot be read, or its columns or metadata differ from the
+/// first's (files of runs on machines of different lane widths are not
+/// merged: their metadata says which ran).
+pub fn concat(inputs: &[PathBuf], output: &Path) -> Result<u64> {
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    let fail = |why: String| Error::Write {
+        path: output.into(),
+        why,
+    };
+    let open = |p: &Path| {
+        let file = File::open(p).map_err(|e| fail(format!("{}: {e}", p.display())))?;
+        ParquetRecordBatchReaderBuilder::try_new(file)
+            .map_err(|e| fail(format!("{} is not readable: {e}", p.display())))
+    };
+    let footer = |b: &ParquetRecordBatchReaderBuilder<File>| footer_of(b.metadata());
+    let first = open(
+        inputs
+            .first()
+            .ok_or_else(|| fail("no files to merge".into()))?,
+    )?;
+    let (schema, kv) = (first.schema().clone(), footer(&first));
+    let folder = output.parent().unwrap_or(Path::new("."));
+    let tmp = crate::io::temp::path_for(output);
+    let written = (|| -> std::result::Result<u64, String> {
+        let file = OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+            .map_err(|e| e.to_string())?;
+        let mut w = ArrowWriter::try_new(file, schema.clone(), Some(properties(kv.clone())))
+            .map_err(|e| e.to_string())?;
+        let mut rows = 0u64;
+        for p in inputs {
+            let b = open(p).map_err(|e| e.to_string())?;
+            if b.schema().fields() != schema.fields() || footer(&b) != kv {
+                return Err(format!(
+                    "{} has other columns or metadata than {}",
+                    p.display(),
+                    inputs[0].display()
+                ));
+            }
+            for batch in b.build().map_err(|e| e.to_string())? {
+                let batch = batch.map_err(|e| format!("{}: {e}", p.display()))?;
+                rows += batch.num_rows() as u64;
+                w.write(&batch).map_err(|e| e.to_string())?;
+            }
+        }
+        let mut file = w.into_inner().map_err(|e| e.to_string())?;
+        file.flush().map_err(|e| e.to_string())?;
+        file.sync_all().map_err(|e| e.to_string())?;
+        fs::rename(&tmp, output).map_err(|e| e.to_string())?;
+        Ok(rows)
+    })();
+    match written {
+        Ok(rows) => {
+            sync_dir(folder);
+            Ok(rows)
+        }
+        Err(why) => {
+            let _ = fs::remove_file(&tmp);
+            Err(fail(why))
+        }
+    }
+}
+
+/// A file's own key-value metadata, without the schema entry the arrow
+/// writer adds to every file.
+fn footer_of(m: &parquet::file::metadata::ParquetMetaData) -> Vec<(String, String)> {
+    m.file_metadata()
+        .key_value_metadata()
+        .map(|kv| {
+            kv.iter()
+                .filter(|e| e.key != "ARROW:schema")
+                .map(|e| (e.key.clone(), e.value.clone().unwrap_or_default()))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// The key-value metadata in the footer of Parquet file `path` (what
+/// [`Metadata::key_values`] wrote), read without its rows.
+pub fn file_metadata(path: &Path) -> Result<Vec<(String, String)>> {
+    Ok(footer_of(footer(path)?.as_ref()))
+}
+
+/// The footer of Parquet file `path` (a truncated or foreign file is an
+/// error, [`Error::Parse`] naming it).
+fn footer(path: &Path) -> Result<Arc<parquet::file::metadata::ParquetMetaData>> {
+    let bad = |why: String| Error::Parse {
+        name: "parquet".into(),
+        text: path.display().to_string(),
+        why,
+    };
+    let file = File::open(path).map_err(|e| bad(format!("cannot open: {e}")))?;
+    let b = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
+        .map_err(|e| bad(e.to_string()))?;
+    Ok(b.metadata().clone())
 }
 
 /// The size in bytes of the file [`write_table`] would write for `columns`
@@ -496,15 +613,7 @@ fn append(to: &mut Values, more: Values) -> std::result::Result<(), String> {
 /// The number of rows Parquet file `path` says it holds (from its footer:
 /// a truncated or foreign file is an error).
 pub fn row_count(path: &Path) -> Result<u64> {
-    let bad = |why: String| Error::Parse {
-        name: "parquet".into(),
-        text: path.display().to_string(),
-        why,
-    };
-    let file = File::open(path).map_err(|e| bad(format!("cannot open: {e}")))?;
-    let b = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
-        .map_err(|e| bad(e.to_string()))?;
-    Ok(b.metadata().file_metadata().num_rows().max(0) as u64)
+    Ok(footer(path)?.file_metadata().num_rows().max(0) as u64)
 }
 
 /// The key-value metadata of the first file of table `table` in `dir` (such

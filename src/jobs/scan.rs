@@ -21,6 +21,7 @@ use crate::analysis::sweep::{self, JumpRow, WindowRow};
 use crate::engine::batch::{Chain, run_until};
 use crate::engine::record::CaseRecord;
 use crate::error::Result;
+use crate::io::compact;
 use crate::io::manifest::{Open, ScanDir, ScanInfo, fingerprint};
 use crate::io::schema;
 use crate::jobs::{self, Summary};
@@ -77,6 +78,17 @@ pub struct RunReport {
     pub interrupted: bool,
     /// Finished chunks found damaged and done again, one line each.
     pub redone: Vec<String>,
+    /// The compaction at the end of a run that completed a large scan
+    /// ([`crate::io::compact::AUTO_ABOVE_CHUNKS`]).
+    pub compacted: Option<Compaction>,
+}
+
+/// What the compaction at the end of a run did, or why it did not run.
+#[derive(Debug)]
+pub enum Compaction {
+    Done(compact::Report, std::time::Duration),
+    /// Other shards hold the directory: the last of them compacts it.
+    Left(String),
 }
 
 /// The file part name of chunk `id`.
@@ -131,7 +143,9 @@ pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &RunOptions) -> Result<RunR
     let mut redone = Vec::new();
     let mut todo: Vec<usize> = Vec::new();
     for &c in &mine {
-        let why = if sd.finished.contains(&c) {
+        let why = if sd.is_merged(c) {
+            None
+        } else if sd.finished.contains(&c) {
             sd.damage(c).or_else(|| {
                 (!chunk_files_exist(dir, s, c)).then(|| "a table's file is missing".to_string())
             })
@@ -262,8 +276,38 @@ pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &RunOptions) -> Result<RunR
         out.chunks_written += written;
     }
     out.chunks_finished = sd.finished.len();
+    if !out.interrupted
+        && out.chunks_finished == chunks.len()
+        && chunks.len() > compact::AUTO_ABOVE_CHUNKS
+    {
+        out.compacted = Some(compact_at_end(sd, dir)?);
+    }
     out.summary.elapsed = start.elapsed();
     Ok(out)
+}
+
+/// Compact a complete scan at the end of the run that completed it. An
+/// unsharded run holds the directory alone already; a shard lets its lock
+/// go and takes the directory alone if no other shard runs (the last one
+/// to finish compacts).
+fn compact_at_end(sd: ScanDir, dir: &Path) -> Result<Compaction> {
+    let o = compact::Options {
+        min_cases: None,
+        only_if_complete: true,
+    };
+    let t = Instant::now();
+    if let Some(held) = sd.exclusive_lock() {
+        let r = compact::compact_held(dir, held, o)?;
+        return Ok(Compaction::Done(r, t.elapsed()));
+    }
+    drop(sd);
+    match crate::io::lock::lock(dir, 0, 1) {
+        Ok(held) => Ok(Compaction::Done(
+            compact::compact_held(dir, &held, o)?,
+            t.elapsed(),
+        )),
+        Err(e) => Ok(Compaction::Left(e.to_string())),
+    }
 }
 
 fn in_lines(chain: u64, lines: &std::ops::Range<usize>) -> bool {

@@ -787,3 +787,18 @@ pub fn check_tables(dir: &Path, tables: &[&str], expect_cases: Option<usize>) {
         problems.join("\n  - ")
     );
 }
+
+/// How many calls of syscall `call` the `strace -f -o` log `log` shows
+/// (a call strace split around another counts once).
+pub fn count_calls(log: &Path, call: &str) -> usize {
+    std::fs::read_to_string(log)
+        .expect("the strace log")
+        .lines()
+        .filter(|l| {
+            !l.contains("resumed")
+                && l.split_whitespace()
+                    .nth(1)
+                    .is_some_and(|c| c.starts_with(&format!("{call}(")))
+        })
+        .count()
+}
