@@ -191,7 +191,13 @@ ARROW_TYPES = {
     "bool": pa.types.is_boolean,
 }
 
-META_KEYS = ["gearscan.scenario", "gearscan.version", "gearscan.commit", "gearscan.lane_width"]
+META_KEYS = [
+    "gearscan.scenario",
+    "gearscan.version",
+    "gearscan.commit",
+    "gearscan.lane_width",
+    "gearscan.kernel",
+]
 
 
 def pandas_kind_ok(dtype, kind: str) -> bool:
@@ -333,7 +339,8 @@ def main() -> int:
         short = scenario if len(scenario) <= 70 else scenario[:67] + "..."
         print(
             f"gearscan {meta['gearscan.version']}, commit {meta['gearscan.commit']}, "
-            f"lane width {meta['gearscan.lane_width']}, scenario {short}"
+            f"lane width {meta['gearscan.lane_width']}, kernel {meta['gearscan.kernel']}, "
+            f"scenario {short}"
         )
     if problems:
         print(f"FAILED: {len(problems)} problem(s) in {args.out_dir}:", file=sys.stderr)

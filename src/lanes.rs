@@ -342,6 +342,20 @@ pub type Wide = wide::f64x4;
 /// Lane count of [`Wide`], for reports and file metadata.
 pub const WIDTH: usize = <Wide as Real>::LANES;
 
+/// The instruction set this build's code was compiled for, for file
+/// metadata (`gearscan.kernel`): `x86-64-v4` with AVX-512 (the image
+/// `scripts/build_release.sh` embeds), `x86-64-v3` with AVX2 and FMA (the
+/// default build), `x86-64` for older x86 targets, else the architecture.
+pub const KERNEL: &str = if cfg!(target_feature = "avx512f") {
+    "x86-64-v4"
+} else if cfg!(all(target_feature = "avx2", target_feature = "fma")) {
+    "x86-64-v3"
+} else if cfg!(target_arch = "x86_64") {
+    "x86-64"
+} else {
+    std::env::consts::ARCH
+};
+
 /// The narrower vector, so tests can check that results do not depend on width.
 pub type Wide4 = wide::f64x4;
 /// The wider vector (two `f64x4` halves without AVX-512).

@@ -6,9 +6,19 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use gearscan::error::{Error, Result};
 
+/// `--version`: the package version and the kernel that runs
+/// ([`gearscan::lanes::KERNEL`]), such as `0.1.0 (x86-64-v3)`.
+static VERSION: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| {
+    format!(
+        "{} ({})",
+        env!("CARGO_PKG_VERSION"),
+        gearscan::lanes::KERNEL
+    )
+});
+
 /// Parameter scans of nonlinear gear dynamics at SIMD speed.
 #[derive(Parser, Debug)]
-#[command(version, about, propagate_version = true)]
+#[command(version = VERSION.as_str(), about, propagate_version = true)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,

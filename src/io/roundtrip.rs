@@ -226,6 +226,10 @@ fn cases_round_trip() {
         get("gearscan.lane_width"),
         Some(crate::lanes::WIDTH.to_string())
     );
+    assert_eq!(
+        get("gearscan.kernel").as_deref(),
+        Some(crate::lanes::KERNEL)
+    );
 }
 
 #[test]

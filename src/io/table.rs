@@ -30,6 +30,7 @@ impl Metadata {
                     .to_string(),
             ),
             ("gearscan.lane_width", crate::lanes::WIDTH.to_string()),
+            ("gearscan.kernel", crate::lanes::KERNEL.to_string()),
         ]
     }
 }

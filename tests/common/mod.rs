@@ -594,11 +594,12 @@ const KNOWN_VALUES: [(&str, &[&str]); 8] = [
 ];
 
 /// The metadata keys every file carries.
-const META_KEYS: [&str; 4] = [
+const META_KEYS: [&str; 5] = [
     "gearscan.scenario",
     "gearscan.version",
     "gearscan.commit",
     "gearscan.lane_width",
+    "gearscan.kernel",
 ];
 
 /// What `scripts/check_tables.py` checks with DuckDB and pandas, in Rust:
