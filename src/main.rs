@@ -1,7 +1,9 @@
-//! The `gearscan` command: parse, run (scenario → job → report,
-//! [`cli::commands`]), exit with a code that says what went wrong.
+//! The `gearscan` command: choose the kernel ([`dispatch`]), parse, run
+//! (scenario → job → report, [`cli::commands`]), exit with a code that says
+//! what went wrong.
 
 mod cli;
+mod dispatch;
 
 use std::process::ExitCode;
 
@@ -9,6 +11,12 @@ use clap::Parser;
 use cli::args::Cli;
 
 fn main() -> ExitCode {
+    // First, while this is the only thread: it may replace the process.
+    if let Err(e) = dispatch::choose() {
+        let text = e.to_string();
+        eprintln!("error: {}", gearscan::error::escape_controls(&text));
+        return ExitCode::from(e.exit_code());
+    }
     quiet_broken_pipe();
     match run() {
         Ok(()) => ExitCode::SUCCESS,

@@ -9,6 +9,8 @@ mod cli;
 mod common;
 /// Crossing-aware DP5 vs plain: agreement, invariants, evaluations, lanes.
 mod crossings;
+/// The kernel choice: `GEARSCAN_KERNEL`, the same tables, one-line refusals.
+mod dispatch;
 /// Ensembles of first-order flows: lanes vs scalar, orders, pendulum, `ensemble`.
 mod flow;
 /// Lanes vs scalar, batch independence, padding, permutations, chains.
