@@ -87,6 +87,12 @@ pub fn choose() -> Result<(), KernelError> {
                 return Err(KernelError::NoAvx512(missing.join(", ")));
             }
             let image = image().ok_or(KernelError::NoImage)?;
+            if std::env::var_os(CHOSEN_VAR).is_some() {
+                // Only an image that is not an x86-64-v4 build gets here:
+                // running it again would loop.
+                let why = "the embedded image is not an x86-64-v4 build";
+                return Err(KernelError::Exec(std::io::Error::other(why)));
+            }
             Err(KernelError::Exec(exec(image)))
         }
         Request::Auto => {
