@@ -12,6 +12,8 @@ mod common;
 mod compact;
 /// Crossing-aware DP5 vs plain: agreement, invariants, evaluations, lanes.
 mod crossings;
+/// The kernel choice: `GEARSCAN_KERNEL`, the same tables, one-line refusals.
+mod dispatch;
 /// Ensembles of first-order flows: lanes vs scalar, orders, pendulum, `ensemble`.
 mod flow;
 /// Lanes vs scalar, batch independence, padding, permutations, chains.
