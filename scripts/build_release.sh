@@ -34,6 +34,11 @@ GEARSCAN_EMBED_V4="$image" \
     cargo build --release --locked --bin gearscan --target-dir "$target"
 mkdir -p "$(dirname "$out")"
 cp "$target/release/gearscan" "$out"
+# The release profile keeps line tables for profiling; a binary to copy to
+# the nodes does not need them (152 MiB with, 42 MiB without).
+if command -v strip >/dev/null; then
+    strip --strip-debug "$out"
+fi
 
 mib() { echo "$(($(stat -c %s "$1") / 1048576)) MiB"; }
 echo "$out: $(mib "$out"), of which the AVX-512 image $(mib "$image")"

@@ -151,7 +151,7 @@ fn compaction_merges_files_and_resume_status_and_shards_work_across_it() {
     run(&five_chunks(&part, &["--shard", "1/5"]));
     run(&five_chunks(&part, &["--shard", "3/5"]));
     let t = compact(&part);
-    assert!(t.contains("2 chunks merged into 1 files"), "{t}");
+    assert!(t.contains("2 chunks merged into 1 file per table"), "{t}");
     assert_eq!(
         files(&part, "cases"),
         ["chunk-000000-000001.parquet", "chunk-000003.parquet"]

@@ -415,9 +415,10 @@ pub fn compaction(r: &gearscan::io::compact::Report, t: std::time::Duration) {
     }
     let mb = |b: u64| b as f64 / 1e6;
     println!(
-        "compaction: {} chunks merged into {} files per table (at least {} cases each) in {:.1} s; {} files ({:.1} MB) became {} ({:.1} MB){}",
+        "compaction: {} chunks merged into {} file{} per table (at least {} cases each) in {:.1} s; {} files ({:.1} MB) became {} ({:.1} MB){}",
         r.chunks,
         r.groups,
+        if r.groups == 1 { "" } else { "s" },
         r.min_cases,
         t.as_secs_f64(),
         r.files_before,
@@ -487,9 +488,14 @@ pub fn status(dir: &Path, verify: bool) -> anyhow::Result<()> {
     }
     if !st.compacted.groups.is_empty() {
         println!(
-            "  merged: {} chunks in {} files per table (chunk-AAAAAA-BBBBBB.parquet)",
+            "  merged: {} chunks in {} file{} per table (chunk-AAAAAA-BBBBBB.parquet)",
             st.compacted.chunks().count(),
-            st.compacted.groups.len()
+            st.compacted.groups.len(),
+            if st.compacted.groups.len() == 1 {
+                ""
+            } else {
+                "s"
+            }
         );
     }
     for d in &st.damage {

@@ -179,11 +179,15 @@ fn encode<W: Write + Send>(
 pub const ROW_GROUP_ROWS: usize = 64 * 1024;
 
 /// How every table file is written: ZSTD, `kv` in the footer, row groups of
-/// at most [`ROW_GROUP_ROWS`] rows (a chunk's file is one row group).
+/// at most [`ROW_GROUP_ROWS`] rows (a chunk's file is one row group), no
+/// dictionaries: most columns are floats that never repeat, where a
+/// dictionary only adds its indices (without: `strobe` files 28 % and
+/// `cases` files 16 % smaller; ZSTD still packs repeated values).
 fn properties(kv: Vec<(String, String)>) -> WriterProperties {
     let kv = kv.into_iter().map(|(k, v)| KeyValue::new(k, v)).collect();
     WriterProperties::builder()
         .set_compression(Compression::ZSTD(ZstdLevel::default()))
+        .set_dictionary_enabled(false)
         .set_key_value_metadata(Some(kv))
         .set_max_row_group_row_count(Some(ROW_GROUP_ROWS))
         .set_created_by(format!("gearscan {}", env!("CARGO_PKG_VERSION")))
