@@ -456,18 +456,13 @@ pub fn status(dir: &Path, verify: bool) -> anyhow::Result<()> {
     // An interrupted compaction is named on every status; damaged merged
     // files are found with --verify.
     let unsettled = gearscan::io::manifest::unsettled(dir, &st.compacted, verify);
-    for g in &st.compacted.groups {
-        if unsettled
-            .iter()
-            .any(|u| u.starts_with(&format!("merged chunks {}..={}:", g.first, g.last)))
-        {
-            for c in g.first..=g.last {
-                st.finished.remove(&c);
-            }
+    for chunks in unsettled.iter().filter_map(|u| u.damaged.clone()) {
+        for c in chunks {
+            st.finished.remove(&c);
         }
     }
     let settle_note = !unsettled.is_empty();
-    st.damage.extend(unsettled);
+    st.damage.extend(unsettled.into_iter().map(|u| u.why));
     let total = st.info.chunks;
     println!(
         "scan `{}` (fingerprint {}), {} cases in {} chunks",

@@ -30,8 +30,8 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::io::manifest::{
-    self, Compacted, FileSum, Group, Manifest, ScanInfo, TABLE_DIRS, forget_merged, merged_part,
-    read_compacted, remove_if_there, settle, sync_folders, write_compacted,
+    self, Compacted, FileSum, Group, Manifest, TABLE_DIRS, chunk_part, finished_chunks,
+    forget_merged, merged_part, remove_if_there, settle, sync_folders, write_compacted,
 };
 use crate::io::{lock, parquet};
 
@@ -90,42 +90,64 @@ pub fn compact(dir: &Path, o: Options) -> Result<Report> {
     compact_held(dir, &held, o)
 }
 
-/// The files of each finished chunk outside the groups, by the manifests
-/// (or, for chunks of older manifests without sums, as found).
+/// The files of each finished chunk outside the groups, by the manifest
+/// whose sums they match (a chunk redone by a later run matches the newer
+/// one), or, for chunks of older manifests without sums, as found. Damaged
+/// chunks and chunks without files are left out: they are never merged.
 fn loose_files(
     dir: &Path,
     manifests: &[Manifest],
     compacted: &Compacted,
+    finished: &BTreeSet<usize>,
 ) -> Result<BTreeMap<usize, Vec<FileSum>>> {
     let mut out = BTreeMap::new();
-    for m in manifests {
-        for &c in &m.finished {
-            if compacted.group_of(c).is_some() || out.contains_key(&c) {
-                continue;
-            }
-            if manifest::chunk_damage(dir, manifests, c).is_some() {
-                continue;
-            }
-            let sums: Vec<FileSum> = match manifests.iter().find_map(|m| m.files.get(&c)) {
-                Some(s) => s.clone(),
-                None => {
-                    let mut s = Vec::new();
-                    for t in TABLE_DIRS {
-                        let f = dir.join(t).join(format!("chunk-{c:06}.parquet"));
-                        if f.is_file() {
-                            s.push(FileSum::of(dir, &f)?);
-                        }
-                    }
-                    s
+    for &c in finished {
+        if compacted.group_of(c).is_some() {
+            continue;
+        }
+        let listed: Vec<&Vec<FileSum>> = manifests.iter().filter_map(|m| m.files.get(&c)).collect();
+        let sums = if listed.is_empty() {
+            let mut found = Vec::new();
+            for t in TABLE_DIRS {
+                let f = dir.join(t).join(format!("{}.parquet", chunk_part(c)));
+                if f.is_file() {
+                    found.push(FileSum::of(dir, &f)?);
                 }
-            };
-            // A chunk with no files to merge waits (is never merged).
-            if !sums.is_empty() {
-                out.insert(c, sums);
             }
+            found
+        } else {
+            match listed
+                .into_iter()
+                .find(|s| s.iter().all(|f| f.check(dir).is_none()))
+            {
+                Some(s) => s.clone(),
+                None => continue,
+            }
+        };
+        if !sums.is_empty() {
+            out.insert(c, sums);
         }
     }
     Ok(out)
+}
+
+/// A run of consecutive loose chunks being gathered into a group.
+#[derive(Default)]
+struct Run {
+    chunks: Vec<usize>,
+    cases: u64,
+    meta: Vec<(String, String)>,
+}
+
+impl Run {
+    /// End the run: kept as a group when `merge` and it has more than one
+    /// chunk (one chunk is its own file already), dropped otherwise.
+    fn close(&mut self, groups: &mut Vec<Vec<usize>>, merge: bool) {
+        let run = std::mem::take(self);
+        if merge && run.chunks.len() > 1 {
+            groups.push(run.chunks);
+        }
+    }
 }
 
 /// The table folder of a file listed by its path relative to the scan.
@@ -140,33 +162,22 @@ pub fn compact_held(dir: &Path, _held: &lock::DirLock, o: Options) -> Result<Rep
         path: dir.into(),
         why,
     };
-    let info: ScanInfo = manifest::read_info(dir)?
-        .ok_or_else(|| refuse("holds no gearscan scan (no scenario.json)".into()))?;
-    let mut manifests = manifest::read_manifests(dir)?;
-    for m in &manifests {
-        if let Some(why) = m.damage(&info.fingerprint, info.chunks) {
-            return Err(refuse(format!("is damaged: {why}")));
-        }
-    }
-    let mut compacted = read_compacted(dir, &info.fingerprint)?;
-    if let Some(why) = compacted.damage(&info.fingerprint, info.chunks) {
+    let st = manifest::status(dir)?;
+    if let Some(why) = st.damage.first() {
         return Err(refuse(format!("is damaged: {why}")));
     }
+    let (info, mut manifests, mut compacted) = (st.info, st.manifests, st.compacted);
     // Temporaries of a killed compaction (or run) go first.
     manifest::clean_stale_temporaries(dir);
     let mut report = Report {
         settled: settle(dir, &mut compacted, &mut manifests)?,
         ..Report::default()
     };
-    let loose = loose_files(dir, &manifests, &compacted)?;
-    let finished: BTreeSet<usize> = manifests
-        .iter()
-        .flat_map(|m| m.finished.iter().copied())
-        .chain(compacted.chunks())
-        .collect();
+    let finished = finished_chunks(&manifests, &compacted);
     if o.only_if_complete && finished.len() < info.chunks {
         return Ok(report);
     }
+    let loose = loose_files(dir, &manifests, &compacted, &finished)?;
     let min_cases = o
         .min_cases
         .unwrap_or_else(|| MIN_CASES.max(info.cases.div_ceil(TARGET_FILES)))
@@ -189,34 +200,22 @@ pub fn compact_held(dir: &Path, _held: &lock::DirLock, o: Options) -> Result<Rep
     // neighbour is left for later, one that ends at a group, another
     // metadata or the scan's end is merged as it is.
     let mut groups: Vec<Vec<usize>> = Vec::new();
-    let mut run: Vec<usize> = Vec::new();
-    let (mut run_cases, mut run_meta) = (0u64, Vec::new());
-    let close = |run: &mut Vec<usize>, groups: &mut Vec<Vec<usize>>, merge: bool| {
-        if merge && run.len() > 1 {
-            groups.push(std::mem::take(run));
-        }
-        run.clear();
-    };
+    let mut run = Run::default();
     for c in 0..=info.chunks {
         let Some(sums) = loose.get(&c) else {
             let waits = c < info.chunks && compacted.group_of(c).is_none();
-            close(&mut run, &mut groups, !waits);
-            run_cases = 0;
+            run.close(&mut groups, !waits);
             continue;
         };
         let meta = meta_of(sums)?;
-        if !run.is_empty() && meta != run_meta {
-            close(&mut run, &mut groups, true);
-            run_cases = 0;
+        if !run.chunks.is_empty() && meta != run.meta {
+            run.close(&mut groups, true);
         }
-        if run.is_empty() {
-            run_meta = meta;
-        }
-        run.push(c);
-        run_cases += cases_of(sums);
-        if run_cases >= min_cases as u64 {
-            close(&mut run, &mut groups, true);
-            run_cases = 0;
+        run.meta = meta;
+        run.chunks.push(c);
+        run.cases += cases_of(sums);
+        if run.cases >= min_cases as u64 {
+            run.close(&mut groups, true);
         }
     }
     report.loose = loose.len() - groups.iter().map(Vec::len).sum::<usize>();

@@ -235,20 +235,25 @@ pub struct Group {
 }
 
 impl Group {
-    /// The file part name of the group's files.
-    pub fn part(&self) -> String {
-        merged_part(self.first, self.last)
-    }
-
     /// What is wrong with the group's files in `dir`, if anything.
     pub fn damage(&self, dir: &Path) -> Option<String> {
         self.files.iter().find_map(|f| f.check(dir))
     }
 }
 
+/// The file part name of chunk `id` (`DIR/<table>/chunk-NNNNNN.parquet`).
+pub fn chunk_part(id: usize) -> String {
+    format!("chunk-{id:06}")
+}
+
 /// The file part name of merged chunks `first..=last`.
 pub fn merged_part(first: usize, last: usize) -> String {
     format!("chunk-{first:06}-{last:06}")
+}
+
+/// True for a non-empty run of ASCII digits.
+fn digits(d: &str) -> bool {
+    !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit())
 }
 
 /// The chunks `(first, last)` of a merged file's name
@@ -258,8 +263,13 @@ pub fn parse_part(name: &str) -> Option<(usize, usize)> {
         .strip_prefix("chunk-")?
         .strip_suffix(".parquet")?
         .split_once('-')?;
-    let digits = |d: &str| !d.is_empty() && d.bytes().all(|c| c.is_ascii_digit());
     (digits(a) && digits(b)).then(|| Some((a.parse().ok()?, b.parse().ok()?)))?
+}
+
+/// The chunk id of a chunk file's name (`chunk-NNNNNN.parquet`).
+fn chunk_id(name: &str) -> Option<usize> {
+    let d = name.strip_prefix("chunk-")?.strip_suffix(".parquet")?;
+    digits(d).then(|| d.parse().ok())?
 }
 
 impl Compacted {
@@ -341,25 +351,23 @@ pub fn sync_folders(dir: &Path) {
     }
 }
 
-/// What is left of an interrupted compaction in `dir` (or, with `verify`,
-/// damaged in its merged files), one line each; empty when there is
-/// nothing to settle. Without `verify` only names are looked at; with it
-/// every merged file is read once.
-pub fn unsettled(dir: &Path, compacted: &Compacted, verify: bool) -> Vec<String> {
+/// Something an interrupted compaction left, or a damaged merged file.
+#[derive(Clone, Debug)]
+pub struct Leftover {
+    /// The merged chunks whose files are missing or damaged, if that is
+    /// what this is (else a file to remove).
+    pub damaged: Option<std::ops::RangeInclusive<usize>>,
+    /// One line saying what and why.
+    pub why: String,
+}
+
+/// The files in `dir`'s table folders that an interrupted compaction left
+/// beside `compacted`'s groups: merged files no group lists, chunk files
+/// of merged chunks. Each with its path and one line saying why.
+fn stray_files(dir: &Path, compacted: &Compacted) -> Vec<(PathBuf, String)> {
+    let listed: BTreeSet<(usize, usize)> =
+        compacted.groups.iter().map(|g| (g.first, g.last)).collect();
     let mut out = Vec::new();
-    for g in &compacted.groups {
-        let why = if verify {
-            g.damage(dir)
-        } else {
-            g.files
-                .iter()
-                .find(|f| !dir.join(&f.path).is_file())
-                .map(|f| format!("{} is missing", f.path))
-        };
-        if let Some(why) = why {
-            out.push(format!("merged chunks {}..={}: {why}", g.first, g.last));
-        }
-    }
     for t in TABLE_DIRS {
         let Ok(it) = fs::read_dir(dir.join(t)) else {
             continue;
@@ -370,26 +378,46 @@ pub fn unsettled(dir: &Path, compacted: &Compacted, verify: bool) -> Vec<String>
             .collect();
         names.sort();
         for n in names {
-            if let Some(g) = parse_part(&n) {
-                if compacted.groups.iter().all(|x| (x.first, x.last) != g) {
-                    out.push(format!("{t}/{n} is a merged file no group lists"));
-                }
-            } else if let Some(c) = chunk_id(&n)
-                && compacted.group_of(c).is_some()
-            {
-                out.push(format!("{t}/{n} is also in a merged file"));
-            }
+            let why = match (parse_part(&n), chunk_id(&n)) {
+                (Some(g), _) if !listed.contains(&g) => "is a merged file no group lists",
+                (None, Some(c)) if compacted.group_of(c).is_some() => "is also in a merged file",
+                _ => continue,
+            };
+            out.push((dir.join(t).join(&n), format!("{t}/{n} {why}")));
         }
     }
     out
 }
 
-/// The chunk id of a chunk file's name (`chunk-NNNNNN.parquet`).
-fn chunk_id(name: &str) -> Option<usize> {
-    let d = name.strip_prefix("chunk-")?.strip_suffix(".parquet")?;
-    (!d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
-        .then(|| d.parse().ok())
-        .flatten()
+/// What is left of an interrupted compaction in `dir` (or, with `verify`,
+/// damaged in its merged files); empty when there is nothing to settle.
+/// Without `verify` only names are looked at; with it every merged file is
+/// read once.
+pub fn unsettled(dir: &Path, compacted: &Compacted, verify: bool) -> Vec<Leftover> {
+    let mut out: Vec<Leftover> = compacted
+        .groups
+        .iter()
+        .filter_map(|g| {
+            let why = if verify {
+                g.damage(dir)
+            } else {
+                g.files
+                    .iter()
+                    .find(|f| !dir.join(&f.path).is_file())
+                    .map(|f| format!("{} is missing", f.path))
+            }?;
+            Some(Leftover {
+                damaged: Some(g.first..=g.last),
+                why: format!("merged chunks {}..={}: {why}", g.first, g.last),
+            })
+        })
+        .collect();
+    out.extend(
+        stray_files(dir, compacted)
+            .into_iter()
+            .map(|(_, why)| Leftover { damaged: None, why }),
+    );
+    out
 }
 
 /// Finish or undo an interrupted compaction of `dir`; the caller holds the
@@ -404,40 +432,31 @@ pub fn settle(
     manifests: &mut [Manifest],
 ) -> Result<Vec<String>> {
     let mut said = Vec::new();
-    let (keep, drop): (Vec<Group>, Vec<Group>) = std::mem::take(&mut compacted.groups)
+    let checked: Vec<(Group, Option<String>)> = std::mem::take(&mut compacted.groups)
         .into_iter()
-        .partition(|g| g.damage(dir).is_none());
-    compacted.groups = keep;
-    if !drop.is_empty() {
+        .map(|g| {
+            let why = g.damage(dir);
+            (g, why)
+        })
+        .collect();
+    for (g, why) in checked {
+        match why {
+            None => compacted.groups.push(g),
+            Some(why) => said.push(format!(
+                "merged chunks {}..={} were damaged ({why}) and are removed",
+                g.first, g.last
+            )),
+        }
+    }
+    if !said.is_empty() {
         // Listed no more before its files go: an interruption leaves
         // unlisted merged files, which the next settling removes.
         write_compacted(dir, compacted)?;
-        for g in &drop {
-            said.push(format!(
-                "merged chunks {}..={} were damaged ({}) and are removed",
-                g.first,
-                g.last,
-                g.damage(dir).unwrap_or_default()
-            ));
-        }
     }
-    let listed: BTreeSet<(usize, usize)> =
-        compacted.groups.iter().map(|g| (g.first, g.last)).collect();
     let mut removed = 0;
-    for t in TABLE_DIRS {
-        let Ok(it) = fs::read_dir(dir.join(t)) else {
-            continue;
-        };
-        for e in it.flatten() {
-            let n = e.file_name().to_string_lossy().into_owned();
-            let stale = match (parse_part(&n), chunk_id(&n)) {
-                (Some(g), _) => !listed.contains(&g),
-                (None, Some(c)) => compacted.group_of(c).is_some(),
-                _ => false,
-            };
-            if stale && remove_if_there(&e.path())? {
-                removed += 1;
-            }
+    for (path, _) in stray_files(dir, compacted) {
+        if remove_if_there(&path)? {
+            removed += 1;
         }
     }
     if removed > 0 {
@@ -461,6 +480,16 @@ pub fn forget_merged(dir: &Path, compacted: &Compacted, manifests: &mut [Manifes
         }
     }
     Ok(())
+}
+
+/// The chunks finished in a scan directory: those its shard manifests
+/// list and those merged by compaction.
+pub fn finished_chunks(manifests: &[Manifest], compacted: &Compacted) -> BTreeSet<usize> {
+    manifests
+        .iter()
+        .flat_map(|m| m.finished.iter().copied())
+        .chain(compacted.chunks())
+        .collect()
 }
 
 /// Write `bytes` to `path` atomically: temporary name, sync, rename, sync
@@ -634,11 +663,7 @@ fn is_scan_file(name: &str) -> bool {
         .strip_prefix("manifest-shard-")
         .and_then(|r| r.strip_suffix(".json"))
         .and_then(|r| r.split_once("-of-"))
-        .is_some_and(|(i, n)| {
-            [i, n]
-                .iter()
-                .all(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()))
-        });
+        .is_some_and(|(i, n)| digits(i) && digits(n));
     name == SCENARIO_FILE
         || name == COMPACTED_FILE
         || manifest
@@ -649,11 +674,7 @@ fn is_scan_file(name: &str) -> bool {
 /// True when `name` in table folder of a scan is a chunk file or a
 /// temporary of one.
 fn is_chunk_file(name: &str) -> bool {
-    let chunk = name
-        .strip_prefix("chunk-")
-        .and_then(|r| r.strip_suffix(".parquet"))
-        .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()));
-    chunk || parse_part(name).is_some() || temp::parse(name).is_some()
+    chunk_id(name).is_some() || parse_part(name).is_some() || temp::parse(name).is_some()
 }
 
 /// The first entry of scan directory `dir` (or of its table and plot
@@ -801,14 +822,9 @@ impl ScanDir {
             }
             let sharded = mode.shards > 1;
             if !mode.resume && (!sharded || !own.finished.is_empty()) {
-                let done: BTreeSet<_> = manifests
-                    .iter()
-                    .flat_map(|m| m.finished.iter().copied())
-                    .chain(compacted.chunks())
-                    .collect();
                 return Err(refuse(format!(
                     "already holds this scan ({} of {} chunks done); add --resume to continue it, or choose a new --out",
-                    done.len(),
+                    finished_chunks(&manifests, &compacted).len(),
                     old.chunks
                 )));
             }
@@ -816,9 +832,10 @@ impl ScanDir {
             if sharded {
                 // Settling touches every shard's files: only a writer
                 // holding the directory alone may.
-                if let Some(why) = unsettled(dir, &compacted, true).first() {
+                if let Some(left) = unsettled(dir, &compacted, true).first() {
                     return Err(refuse(format!(
-                        "holds an interrupted compaction ({why}); run `gearscan compact` on it, with no shard running, then resume"
+                        "holds an interrupted compaction ({}); run `gearscan compact` on it, with no shard running, then resume",
+                        left.why
                     )));
                 }
             } else {
@@ -830,11 +847,7 @@ impl ScanDir {
                     own = m.clone();
                 }
             }
-            finished = manifests
-                .iter()
-                .flat_map(|m| m.finished.iter().copied())
-                .chain(compacted.chunks())
-                .collect();
+            finished = finished_chunks(&manifests, &compacted);
         }
         Ok(ScanDir {
             dir: dir.into(),
@@ -848,11 +861,9 @@ impl ScanDir {
     }
 
     /// What is wrong with finished chunk `id`'s files, if anything
-    /// ([`chunk_damage`]).
+    /// ([`chunk_damage`]); not for merged chunks ([`ScanDir::is_merged`]),
+    /// whose files were checked when the directory was opened.
     pub fn damage(&self, id: usize) -> Option<String> {
-        if self.is_merged(id) {
-            return None;
-        }
         chunk_damage(&self.dir, &self.manifests, id)
     }
 
@@ -904,20 +915,13 @@ pub fn status(dir: &Path) -> Result<DirStatus> {
     let (manifests, damage): (Vec<Manifest>, Vec<Manifest>) = read_manifests(dir)?
         .into_iter()
         .partition(|m| m.damage(&info.fingerprint, info.chunks).is_none());
+    let compacted = read_compacted(dir, &info.fingerprint)?;
     let damage = damage
         .iter()
         .filter_map(|m| m.damage(&info.fingerprint, info.chunks))
+        .chain(compacted.damage(&info.fingerprint, info.chunks))
         .collect();
-    let mut damage: Vec<String> = damage;
-    let compacted = read_compacted(dir, &info.fingerprint)?;
-    if let Some(why) = compacted.damage(&info.fingerprint, info.chunks) {
-        damage.push(why);
-    }
-    let finished = manifests
-        .iter()
-        .flat_map(|m| m.finished.iter().copied())
-        .chain(compacted.chunks())
-        .collect();
+    let finished = finished_chunks(&manifests, &compacted);
     Ok(DirStatus {
         info,
         manifests,

@@ -22,7 +22,7 @@ use crate::engine::batch::{Chain, run_until};
 use crate::engine::record::CaseRecord;
 use crate::error::Result;
 use crate::io::compact;
-use crate::io::manifest::{Open, ScanDir, ScanInfo, fingerprint};
+use crate::io::manifest::{Open, ScanDir, ScanInfo, chunk_part as part, fingerprint};
 use crate::io::schema;
 use crate::jobs::{self, Summary};
 use crate::lanes::WIDTH;
@@ -91,11 +91,6 @@ pub enum Compaction {
     Left(String),
 }
 
-/// The file part name of chunk `id`.
-pub fn part(id: usize) -> String {
-    format!("chunk-{id:06}")
-}
-
 /// The tables each chunk of `s` writes.
 fn tables<M: Model>(s: &Scenario<M>) -> Vec<&'static str> {
     let mut t = vec!["cases", "strobe"];
@@ -143,9 +138,8 @@ pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &RunOptions) -> Result<RunR
     let mut redone = Vec::new();
     let mut todo: Vec<usize> = Vec::new();
     for &c in &mine {
-        let why = if sd.is_merged(c) {
-            None
-        } else if sd.finished.contains(&c) {
+        // Merged chunks were checked when the directory was opened.
+        let why = if sd.finished.contains(&c) && !sd.is_merged(c) {
             sd.damage(c).or_else(|| {
                 (!chunk_files_exist(dir, s, c)).then(|| "a table's file is missing".to_string())
             })
