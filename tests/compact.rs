@@ -7,8 +7,6 @@ use std::process::Command;
 
 use crate::common::{assert_same_tables, fresh, gearscan, stdout};
 
-const BIN: &str = env!("CARGO_BIN_EXE_gearscan");
-
 /// `gearscan grid` of 1200 short cases in five 256-case chunks into `dir`.
 fn five_chunks(dir: &Path, extra: &[&str]) -> Vec<String> {
     let mut a: Vec<String> = [
@@ -228,11 +226,7 @@ const CALLS: [&str; 4] = ["fsync", "rename", "unlink", "unlinkat"];
 /// the file layout of an uninterrupted one.
 #[test]
 fn compaction_killed_at_any_write_loses_nothing() {
-    assert!(
-        Command::new("strace").arg("-V").output().is_ok(),
-        "strace is needed (scripts/setup.sh installs it)"
-    );
-    let (loose, log) = (fresh("compact-kill-loose"), fresh("compact-kill.log"));
+    let loose = fresh("compact-kill-loose");
     run(&five_chunks(&loose, &[]));
     let compact_args = |d: &Path| -> Vec<String> {
         ["compact", d.to_str().unwrap(), "--min-cases", "500"]
@@ -242,30 +236,15 @@ fn compaction_killed_at_any_write_loses_nothing() {
     };
     let trial = fresh("compact-kill-count");
     copy_dir(&loose, &trial);
-    let o = Command::new("strace")
-        .args(["-f", "-qq", "-o"])
-        .arg(&log)
-        .arg(format!("-etrace={}", CALLS.join(",")))
-        .arg(BIN)
-        .args(compact_args(&trial))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let counts = crate::common::count_syscalls(&CALLS, &compact_args(&trial));
     std::fs::remove_dir_all(&trial).unwrap();
     let mut kills = 0;
-    for call in CALLS {
-        for when in 1..=crate::common::count_calls(&log, call) {
+    for (call, n) in counts {
+        for when in 1..=n {
             let what = format!("killed at {call} #{when}");
             let dir: PathBuf = fresh("compact-kill");
             copy_dir(&loose, &dir);
-            let o = Command::new("strace")
-                .args(["-f", "-qq", "-o", "/dev/null"])
-                .arg(format!("-einject={call}:signal=KILL:when={when}"))
-                .arg(BIN)
-                .args(compact_args(&dir))
-                .output()
-                .unwrap();
-            assert!(!o.status.success(), "{what}: not killed");
+            crate::common::killed_at(call, when, &compact_args(&dir));
             kills += 1;
             // What is left is either settled or named by status.
             let o = gearscan()
@@ -295,7 +274,6 @@ fn compaction_killed_at_any_write_loses_nothing() {
     }
     assert!(kills >= 10, "only {kills} calls to kill at");
     std::fs::remove_dir_all(&loose).unwrap();
-    std::fs::remove_file(&log).unwrap();
 }
 
 /// A scan of over 1000 chunks compacts itself when it completes.

@@ -986,39 +986,15 @@ const FAULT_CALLS: [&str; 4] = ["fsync", "rename", "linkat", "renameat"];
 
 #[test]
 fn a_run_killed_at_any_rename_or_fsync_resumes_to_the_same_tables() {
-    assert!(
-        Command::new("strace").arg("-V").output().is_ok(),
-        "strace is needed (scripts/setup.sh installs it)"
-    );
-    let (reference, log) = (fresh("faults-ref"), fresh("faults.log"));
+    let reference = fresh("faults-ref");
     let grid = three_chunks;
     // Count the calls of an uninterrupted run.
-    let o = Command::new("strace")
-        .args(["-f", "-qq", "-o"])
-        .arg(&log)
-        .arg(format!("-etrace={}", FAULT_CALLS.join(",")))
-        .arg(BIN)
-        .args(grid(&reference, &[]))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let count = |call: &str| crate::common::count_calls(&log, call);
+    let counts = crate::common::count_syscalls(&FAULT_CALLS, &grid(&reference, &[]));
     let mut kills = 0;
-    for call in FAULT_CALLS {
-        for when in 1..=count(call) {
+    for (call, n) in counts {
+        for when in 1..=n {
             let dir = fresh("faults");
-            let o = Command::new("strace")
-                .args(["-f", "-qq", "-o", "/dev/null"])
-                .arg(format!("-einject={call}:signal=KILL:when={when}"))
-                .arg(BIN)
-                .args(grid(&dir, &[]))
-                .output()
-                .unwrap();
-            // strace reports the tracee's death by its signal.
-            assert!(
-                !o.status.success(),
-                "{call} #{when}: the run was not killed"
-            );
+            crate::common::killed_at(call, when, &grid(&dir, &[]));
             kills += 1;
             let what = format!("killed at {call} #{when}");
             let resume = if dir.join("scenario.json").exists() {
@@ -1044,7 +1020,6 @@ fn a_run_killed_at_any_rename_or_fsync_resumes_to_the_same_tables() {
     }
     assert!(kills >= 20, "only {kills} calls to kill at");
     std::fs::remove_dir_all(&reference).unwrap();
-    std::fs::remove_file(&log).unwrap();
 }
 
 /// A short trace, for the single-part output test.

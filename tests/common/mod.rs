@@ -789,17 +789,60 @@ pub fn check_tables(dir: &Path, tables: &[&str], expect_cases: Option<usize>) {
     );
 }
 
-/// How many calls of syscall `call` the `strace -f -o` log `log` shows
-/// (a call strace split around another counts once).
-pub fn count_calls(log: &Path, call: &str) -> usize {
-    std::fs::read_to_string(log)
-        .expect("the strace log")
-        .lines()
-        .filter(|l| {
-            !l.contains("resumed")
-                && l.split_whitespace()
-                    .nth(1)
-                    .is_some_and(|c| c.starts_with(&format!("{call}(")))
+/// How many times gearscan run with `args` makes each syscall of `calls`
+/// (counted by `strace -f`); the run must succeed. For fault injection
+/// with [`killed_at`].
+pub fn count_syscalls(calls: &[&'static str], args: &[String]) -> Vec<(&'static str, usize)> {
+    assert!(
+        std::process::Command::new("strace")
+            .arg("-V")
+            .output()
+            .is_ok(),
+        "strace is needed (scripts/setup.sh installs it)"
+    );
+    let log = fresh("strace.log");
+    let o = std::process::Command::new("strace")
+        .args(["-f", "-qq", "-o"])
+        .arg(&log)
+        .arg(format!("-etrace={}", calls.join(",")))
+        .arg(env!("CARGO_BIN_EXE_gearscan"))
+        .args(args)
+        .output()
+        .expect("strace runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&log).expect("the strace log");
+    std::fs::remove_file(&log).expect("the strace log is removed");
+    calls
+        .iter()
+        .map(|&call| {
+            // A call strace split around another counts once.
+            let n = text
+                .lines()
+                .filter(|l| {
+                    !l.contains("resumed")
+                        && l.split_whitespace()
+                            .nth(1)
+                            .is_some_and(|c| c.starts_with(&format!("{call}(")))
+                })
+                .count();
+            (call, n)
         })
-        .count()
+        .collect()
+}
+
+/// Run gearscan with `args`, killed (SIGKILL, by strace's fault injection)
+/// at its `when`-th call of syscall `call`; panics unless it was killed.
+pub fn killed_at(call: &str, when: usize, args: &[String]) {
+    let o = std::process::Command::new("strace")
+        .args(["-f", "-qq", "-o", "/dev/null"])
+        .arg(format!("-einject={call}:signal=KILL:when={when}"))
+        .arg(env!("CARGO_BIN_EXE_gearscan"))
+        .args(args)
+        .output()
+        .expect("strace runs");
+    // strace reports the tracee's death by its signal.
+    assert!(
+        !o.status.success(),
+        "{call} #{when}: the run was not killed"
+    );
 }
