@@ -63,9 +63,24 @@ fn chunking<M: Model>(s: &Scenario<M>) -> (usize, usize) {
             sw.line.as_ref().map_or(1, |a| a.range.count),
             s.chunk_size.unwrap_or(1).max(1),
         ),
-        None => (s.cases(), s.chunk_size.unwrap_or(256).max(1)),
+        None => {
+            let n = s.cases();
+            let size = s
+                .chunk_size
+                .unwrap_or_else(|| GRID_CHUNK.max(n.div_ceil(MAX_GRID_CHUNKS)));
+            (n, size.max(1))
+        }
     }
 }
+
+/// Grid cases per chunk by default, up to 2²⁰ cases.
+pub const GRID_CHUNK: usize = 256;
+
+/// Chunks of a larger grid by default: its chunks grow instead, so that the
+/// shard manifest, rewritten whole at each finished chunk, stays near a
+/// megabyte (a 10⁷-case grid in 256-case chunks would rewrite 13 MB 39,063
+/// times).
+pub const MAX_GRID_CHUNKS: usize = 4096;
 
 /// Case `i` of a sweep map's [`sweep_lines`] (line by line, ω ascending),
 /// without building the others.
@@ -169,5 +184,28 @@ mod tests {
         s.chunk_size = Some(4);
         assert_eq!(chunks(&s), vec![0..4, 4..6]);
         assert_eq!(chunk_count(&s), 2);
+    }
+
+    #[test]
+    fn grid_chunks_grow_above_a_million_cases() {
+        let mut s = Scenario::from_preset("paper").unwrap();
+        let axis = |name: &str, count| Axis {
+            name: name.into(),
+            range: Range {
+                start: 0.5,
+                stop: 1.5,
+                count,
+            },
+        };
+        for (n, chunks) in [(1000, 3907), (1024, 4096), (2000, 4095), (3163, 4096)] {
+            s.axes = vec![axis("f_p", n), axis("omega", n)];
+            assert_eq!(chunk_count(&s), chunks, "{n}²");
+        }
+        // 10⁷ cases: 2,442 per chunk, the last one short.
+        s.axes = vec![axis("f_p", 10_000), axis("omega", 1_000)];
+        assert_eq!(chunk_count(&s), 4096);
+        assert_eq!(chunking(&s).1, 2442);
+        s.chunk_size = Some(256);
+        assert_eq!(chunk_count(&s), 39_063);
     }
 }

@@ -74,7 +74,8 @@ pub struct Scenario<M: Model = Gear> {
     /// Sweeps (for `sweep` and `scan`).
     pub sweep: Option<Sweep>,
     /// Work per output chunk: lines of a sweep map, or cases of a grid
-    /// (`None`: 1 line, 256 cases). Part of the fingerprint: chunk ids are a
+    /// (`None`: 1 line, or 256 cases, more above 2²⁰ cases:
+    /// [`crate::plan::MAX_GRID_CHUNKS`]). Part of the fingerprint: chunk ids are a
     /// pure function of the scenario.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chunk_size: Option<usize>,
