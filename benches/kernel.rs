@@ -47,7 +47,7 @@ use std::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Sub
 use std::sync::atomic::{AtomicU64, Ordering::Relaxed};
 use std::time::Instant;
 
-use gearscan::engine::batch::{Chain, Periods, Settings, bench_steps, collect};
+use gearscan::engine::batch::{Chain, Method, Periods, Settings, bench_steps, collect};
 use gearscan::engine::oscillator::Oscillator;
 use gearscan::engine::state::{WITH_TANGENTS, rhs};
 use gearscan::lanes::{Mask, Real, Wide4, Wide8};
@@ -436,11 +436,23 @@ fn lane_chains(n: usize) -> Vec<Chain<Params>> {
         .collect()
 }
 
-/// The default settings (DP5, rtol = atol = 1e-8, Lyapunov on) with a
-/// transient no kernel run reaches, so lanes never change case; `cross`:
-/// crossing-aware stepping (the default) or plain DP5.
-fn kernel_settings(cross: bool) -> Settings {
+/// The default settings (rtol = atol = 1e-8, Lyapunov on) with a transient
+/// no kernel run reaches, so lanes never change case; `cross`:
+/// crossing-aware stepping (the default) or plain; `vern7`: Verner 7(6)
+/// (the default pair at this tolerance) or DP5.
+fn kernel_settings(cross: bool, vern7: bool) -> Settings {
     Settings {
+        method: if vern7 {
+            Method::Vern7 {
+                rtol: 1e-8,
+                atol: 1e-8,
+            }
+        } else {
+            Method::Dp54 {
+                rtol: 1e-8,
+                atol: 1e-8,
+            }
+        },
         transient: Periods::Fixed(1_000_000),
         record: Periods::Fixed(1),
         crossings: cross,
@@ -455,9 +467,9 @@ const WARM: u64 = 300;
 /// stepped alternately, as a run's worker does) on each of `threads`
 /// threads, `steps` steps after warm-up; the slowest thread's figure.
 #[inline(never)]
-fn time_steps<R: Real>(steps: u64, threads: usize, cross: bool, pair: bool) -> f64 {
+fn time_steps<R: Real>(steps: u64, threads: usize, cross: bool, pair: bool, vern7: bool) -> f64 {
     let (g, _) = gear();
-    let s = kernel_settings(cross);
+    let s = kernel_settings(cross, vern7);
     let batches = if pair { 2 } else { 1 };
     let chains = lane_chains(batches * R::LANES);
     on_threads(threads, || {
@@ -529,9 +541,9 @@ fn rhs_chain<R: Real>(g: &Gear, l: &GearLanes<R>, y: &mut [R; N], n: u64) {
 /// Per-lane operation counts of one attempted step (of the real batch, lane
 /// type `C`, a [`Count`]) over `steps` steps after warm-up, and of one
 /// chained RHS evaluation.
-fn count<C: Real>(steps: u64, cross: bool, pair: bool) -> (Counts, Counts) {
+fn count<C: Real>(steps: u64, cross: bool, pair: bool, vern7: bool) -> (Counts, Counts) {
     let (g, _) = gear();
-    let s = kernel_settings(cross);
+    let s = kernel_settings(cross, vern7);
     let chains = lane_chains(if pair { 2 } else { 1 } * C::LANES);
     // The first clock call starts the tally after warm-up, the second takes it.
     let calls = Cell::new(0);
@@ -564,21 +576,24 @@ struct Kernel {
     name: &'static str,
     /// Lanes stepped per loop round (both batches of a pair).
     lanes: usize,
-    /// Crossing-aware stepping (else plain DP5).
+    /// Crossing-aware stepping (else plain).
     cross: bool,
     pair: bool,
-    steps: fn(u64, usize, bool, bool) -> f64,
+    /// Verner 7(6) (else DP5).
+    vern7: bool,
+    steps: fn(u64, usize, bool, bool, bool) -> f64,
     rhs: fn(u64, usize) -> f64,
-    count: fn(u64, bool, bool) -> (Counts, Counts),
+    count: fn(u64, bool, bool, bool) -> (Counts, Counts),
 }
 
 macro_rules! kernel {
-    ($name:expr, $r:ty, $c:ty, $cross:expr, $pair:expr) => {
+    ($name:expr, $r:ty, $c:ty, $cross:expr, $pair:expr, $vern7:expr) => {
         Kernel {
             name: $name,
             lanes: <$r as Real>::LANES * if $pair { 2 } else { 1 },
             cross: $cross,
             pair: $pair,
+            vern7: $vern7,
             steps: time_steps::<$r>,
             rhs: time_rhs::<$r>,
             count: count::<$c>,
@@ -590,19 +605,45 @@ fn kernels() -> Vec<Kernel> {
     let mut v = Vec::new();
     for cross in [true, false] {
         v.extend([
-            kernel!("f64", f64, Count<f64>, cross, false),
-            kernel!("f64x4", Wide4, Count<Wide4>, cross, false),
-            kernel!("f64x8", Wide8, Count<Wide8>, cross, false),
-            kernel!("f64x4 x2 alternate", Wide4, Count<Wide4>, cross, true),
-            kernel!("f64x8 x2 alternate", Wide8, Count<Wide8>, cross, true),
+            kernel!("f64", f64, Count<f64>, cross, false, false),
+            kernel!("f64x4", Wide4, Count<Wide4>, cross, false, false),
+            kernel!("f64x8", Wide8, Count<Wide8>, cross, false, false),
+            kernel!(
+                "f64x4 x2 alternate",
+                Wide4,
+                Count<Wide4>,
+                cross,
+                true,
+                false
+            ),
+            kernel!(
+                "f64x8 x2 alternate",
+                Wide8,
+                Count<Wide8>,
+                cross,
+                true,
+                false
+            ),
+        ]);
+    }
+    for cross in [true, false] {
+        v.extend([
+            kernel!("f64x4", Wide4, Count<Wide4>, cross, false, true),
+            kernel!("f64x8", Wide8, Count<Wide8>, cross, false, true),
+            kernel!("f64x8 x2 alternate", Wide8, Count<Wide8>, cross, true, true),
         ]);
     }
     v
 }
 
-/// A kernel's name with its stepper.
+/// A kernel's name with its stepper and pair.
 fn label(k: &Kernel) -> String {
-    format!("{} {}", k.name, if k.cross { "cross" } else { "plain" })
+    format!(
+        "{} {}{}",
+        k.name,
+        if k.cross { "cross" } else { "plain" },
+        if k.vern7 { " vern7" } else { "" }
+    )
 }
 
 /// Lane-steps per CPU second of whole runs (`batch::collect`: landings,
@@ -642,10 +683,10 @@ fn main() {
             .find(|k| label(k) == name || k.name == name)
             .unwrap_or_else(|| panic!("no kernel {name}"));
         let probe = 2000;
-        let dt = (k.steps)(probe, 1, k.cross, k.pair) * k.lanes as f64;
+        let dt = (k.steps)(probe, 1, k.cross, k.pair, k.vern7) * k.lanes as f64;
         let n = (secs / dt) as u64;
         println!("profiling {}: {n} steps on one thread", label(k));
-        let dt = (k.steps)(n, 1, k.cross, k.pair);
+        let dt = (k.steps)(n, 1, k.cross, k.pair, k.vern7);
         println!("{:.3e} lane-steps/s", 1.0 / dt.max(1e-18));
         return;
     }
@@ -711,7 +752,10 @@ fn main() {
 
     // 2. Counts.
     let cs = if quick { 500 } else { 4000 };
-    let counts: Vec<(Counts, Counts)> = ks.iter().map(|k| (k.count)(cs, k.cross, k.pair)).collect();
+    let counts: Vec<(Counts, Counts)> = ks
+        .iter()
+        .map(|k| (k.count)(cs, k.cross, k.pair, k.vern7))
+        .collect();
     println!(
         "\n2. Operations per lane, counted by the Count<R> lane type over {cs} steps of the engine's batch (after {WARM}):"
     );
@@ -726,7 +770,7 @@ fn main() {
     );
     for (k, (st, rh)) in ks.iter().zip(&counts) {
         // The RHS is the same for every stepper and pairing: shown once.
-        let rows: &[(&str, &Counts)] = if k.cross && !k.pair {
+        let rows: &[(&str, &Counts)] = if k.cross && !k.pair && !k.vern7 {
             &[("step", st), ("rhs", rh)]
         } else {
             &[("step", st)]
@@ -766,7 +810,7 @@ fn main() {
     for _ in 0..rounds {
         for (j, &th) in thr.iter().enumerate() {
             for (b, (k, &(ns, nr))) in best.iter_mut().zip(ks.iter().zip(&sizes)) {
-                let ts = (k.steps)(ns, th, k.cross, k.pair);
+                let ts = (k.steps)(ns, th, k.cross, k.pair, k.vern7);
                 let tr = (k.rhs)(nr, th);
                 b[j][0] = b[j][0].min(ts);
                 b[j][1] = b[j][1].min(tr);
@@ -796,7 +840,7 @@ fn main() {
             // Against one f64x8 batch with the same stepper.
             let base = ks
                 .iter()
-                .position(|o| o.name == "f64x8" && o.cross == k.cross)
+                .position(|o| o.name == "f64x8" && o.cross == k.cross && o.vern7 == k.vern7)
                 .expect("an f64x8 kernel per stepper");
             let sps = th as f64 / b[j][0];
             let rps = th as f64 / b[j][1];

@@ -1,7 +1,8 @@
-//! Work–precision of plain and crossing-aware DP5 on the paper preset
+//! Work–precision of plain and crossing-aware DP5 and crossing-aware Verner
+//! 7(6) on the paper preset
 //! (relative form, sine STE): right-hand-side evaluations against the error
 //! of x_rms and of the end state, measured against a tight reference, and the
-//! ratio of evaluations at equal error.
+//! ratios of evaluations at equal error.
 //!
 //! `cargo bench --bench work_precision` (a few minutes on two cores);
 //! `GEARSCAN_WP_SMOKE=1 cargo bench --bench work_precision` is a seconds-long
@@ -25,11 +26,18 @@ struct Point {
     err: f64,
 }
 
-fn settings(tol: f64, crossings: bool, periods: u32) -> Settings {
+fn settings(tol: f64, crossings: bool, periods: u32, vern7: bool) -> Settings {
     Settings {
-        method: Method::Dp54 {
-            rtol: tol,
-            atol: tol,
+        method: if vern7 {
+            Method::Vern7 {
+                rtol: tol,
+                atol: tol,
+            }
+        } else {
+            Method::Dp54 {
+                rtol: tol,
+                atol: tol,
+            }
         },
         transient: Periods::Fixed(periods),
         record: Periods::Fixed(periods),
@@ -39,12 +47,22 @@ fn settings(tol: f64, crossings: bool, periods: u32) -> Settings {
 }
 
 fn run(chains: &[Chain<Params>], tol: f64, crossings: bool, periods: u32) -> Vec<Record> {
+    run_pair(chains, tol, crossings, periods, false)
+}
+
+fn run_pair(
+    chains: &[Chain<Params>],
+    tol: f64,
+    crossings: bool,
+    periods: u32,
+    vern7: bool,
+) -> Vec<Record> {
     let g = Gear::new(
         Form::Relative,
         Ste::Sine,
         chains.iter().flat_map(|c| &c.points),
     );
-    let recs = collect::<Wide, _>(&g, &settings(tol, crossings, periods), chains, 1);
+    let recs = collect::<Wide, _>(&g, &settings(tol, crossings, periods, vern7), chains, 1);
     for r in &recs {
         assert_eq!(r.status, Status::Ok, "ω = {}", r.params.omega);
     }
@@ -159,13 +177,16 @@ fn main() {
     }
     let mut plain = Vec::new();
     let mut cross = Vec::new();
+    let mut vern = Vec::new();
     for &tol in &tols {
         plain.push(point(tol, &run(&chains, tol, false, periods), &reference));
         cross.push(point(tol, &run(&chains, tol, true, periods), &reference));
+        let v = run_pair(&chains, tol, true, periods, true);
+        vern.push(point(tol, &v, &reference));
     }
     println!();
     println!(
-        "{:>7} | {:>10} {:>9} {:>9} {:>8} | {:>10} {:>9} {:>9} {:>8} {:>8} | {:>6}",
+        "{:>7} | {:>10} {:>9} {:>9} {:>8} | {:>10} {:>9} {:>9} {:>8} {:>8} | {:>6} | {:>11} {:>9} {:>8} | {:>6}",
         "rtol",
         "plain evals",
         "error",
@@ -176,15 +197,23 @@ fn main() {
         "steps",
         "rejected",
         "retaken",
+        "ratio",
+        "vern7 evals",
+        "error",
+        "steps",
         "ratio"
     );
     let mut ratios = Vec::new();
-    for (p, c) in plain.iter().zip(&cross) {
+    let mut v_ratios = Vec::new();
+    for ((p, c), v) in plain.iter().zip(&cross).zip(&vern) {
         // Plain's evaluations over crossing-aware's at plain's error.
         let ratio = evals_at(&cross, p.err).map(|n| p.evals as f64 / n);
         ratios.extend(ratio);
+        // Crossing-aware DP5's over Verner's at DP5's error.
+        let v_ratio = evals_at(&vern, c.err).map(|n| c.evals as f64 / n);
+        v_ratios.extend(v_ratio);
         println!(
-            "{:>7.0e} | {:>11} {:>9.2e} {:>9} {:>8} | {:>11} {:>9.2e} {:>9} {:>8} {:>8} | {:>6}",
+            "{:>7.0e} | {:>11} {:>9.2e} {:>9} {:>8} | {:>11} {:>9.2e} {:>9} {:>8} {:>8} | {:>6} | {:>11} {:>9.2e} {:>8} | {:>6}",
             p.tol,
             p.evals,
             p.err,
@@ -195,7 +224,11 @@ fn main() {
             c.steps,
             c.rejected,
             c.retaken,
-            ratio.map_or("-".to_string(), |r| format!("{r:.2}"))
+            ratio.map_or("-".to_string(), |r| format!("{r:.2}")),
+            v.evals,
+            v.err,
+            v.steps,
+            v_ratio.map_or("-".to_string(), |r| format!("{r:.2}"))
         );
     }
     if !ratios.is_empty() {
@@ -204,6 +237,15 @@ fn main() {
             "\nRHS evaluations plain / crossing-aware at equal error: {:.2}–{:.2}, geometric mean {geo:.2}",
             ratios.iter().copied().fold(f64::INFINITY, f64::min),
             ratios.iter().copied().fold(0.0, f64::max),
+        );
+    }
+    if !v_ratios.is_empty() {
+        let geo = (v_ratios.iter().map(|r| r.ln()).sum::<f64>() / v_ratios.len() as f64).exp();
+        println!(
+            "RHS evaluations crossing-aware DP5 / crossing-aware Verner 7(6) at equal error: \
+             {:.2}–{:.2}, geometric mean {geo:.2}",
+            v_ratios.iter().copied().fold(f64::INFINITY, f64::min),
+            v_ratios.iter().copied().fold(0.0, f64::max),
         );
     }
 }

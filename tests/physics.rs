@@ -273,6 +273,83 @@ fn dp5_error_shrinks_with_the_tolerance() {
     }
 }
 
+fn vern7(tol: f64) -> Method {
+    Method::Vern7 {
+        rtol: tol,
+        atol: tol,
+    }
+}
+
+#[test]
+fn vern7_is_more_accurate_than_dp5_for_fewer_evaluations() {
+    let exact = smooth_run(dp5(1e-13));
+    let mut last = f64::INFINITY;
+    for t in [1e-6, 1e-8, 1e-10] {
+        let (v, d) = (smooth_run(vern7(t)), smooth_run(dp5(t)));
+        let (ev, ed) = ((v.x_rms - exact.x_rms).abs(), (d.x_rms - exact.x_rms).abs());
+        assert!(
+            ev <= ed.max(1e-14),
+            "rtol {t}: x_rms error {ev:e} (Verner), {ed:e} (DP5)"
+        );
+        assert!(
+            v.evals < d.evals,
+            "rtol {t}: {} vs {} evaluations",
+            v.evals,
+            d.evals
+        );
+        assert!(
+            ev * 20.0 < last || ev < 1e-13,
+            "rtol {t}: error {ev:e} after {last:e}"
+        );
+        last = ev;
+    }
+}
+
+/// Impacting periodic cases (double-sided at ω = 0.78, single-sided at 0.6):
+/// against DP5 at 1e-12, Verner 7(6) at the default tolerance is within
+/// 1e-7 in every observable and no worse than DP5 at the same tolerance
+/// (the extremes of x included: refined on its own steps, where the quintic
+/// interpolant alone is off by up to ~1e-6 at its step sizes).
+#[test]
+fn vern7_matches_a_tight_dp5_run_on_impacting_cases() {
+    for omega in [0.6, 0.78] {
+        let p = params("paper", &[("omega", omega)]);
+        let run = |method| {
+            let s = Settings {
+                method,
+                ..settings(100, 50)
+            };
+            run_rel::<Wide>(&s, &[single(0, p.clone(), None)], 1).remove(0)
+        };
+        let (r, v, d) = (run(dp5(1e-12)), run(vern7(1e-8)), run(dp5(1e-8)));
+        assert_eq!((v.status, v.period), (r.status, r.period), "ω = {omega}");
+        assert!(
+            r.period > 0 && r.impacts_per_period > 0.0,
+            "ω = {omega}: {r:?}"
+        );
+        let obs = |x: &Record| {
+            [
+                ("x_rms", x.x_rms),
+                ("x_min", x.x_min),
+                ("x_max", x.x_max),
+                ("x_end", x.x_end),
+                ("v_end", x.v_end),
+                ("lyap_1", x.lyap_1),
+                ("lyap_2", x.lyap_2),
+            ]
+        };
+        for ((name, b), ((_, a), (_, c))) in
+            obs(&r).into_iter().zip(obs(&v).into_iter().zip(obs(&d)))
+        {
+            let (ev, ed) = ((a - b).abs(), (c - b).abs());
+            assert!(
+                ev <= 1e-7 * (1.0 + b.abs()) && ev <= ed.max(1e-9),
+                "ω = {omega}: {name}: Verner {a} (error {ev:.1e}), DP5 {c} ({ed:.1e}), reference {b}"
+            );
+        }
+    }
+}
+
 #[test]
 fn a_case_in_the_unstable_band_is_reported_diverged() {
     // ω = 1.9 lies in the parametrically unstable band [1.77, 2.20] of the

@@ -24,6 +24,10 @@ const ADDED: [(&str, &str); 3] = [
     ("starts", "reason"),
 ];
 
+/// The integrator of the reference runs: DP5 was the default then (now
+/// `auto`, which picks Verner 7(6) at these tolerances).
+const THEN: [&str; 2] = ["--integrator", "dp54"];
+
 /// Drop `settings.extend` from a scenario's JSON: the reference predates
 /// extended records, so its gear runs are repeated with `--extend 0` (the
 /// behaviour then), which the scenario then records. At the default the
@@ -218,6 +222,8 @@ fn json_files(dir: &Path) -> BTreeMap<String, serde_json::Value> {
 fn check(name: &str, args: &[&str], gear: bool) {
     let want = reference(name);
     let got = fresh(name);
+    let args = [args, &THEN[..]].concat();
+    let args = &args[..];
     let mut then = args.to_vec();
     if gear {
         then.extend(["--extend", "0"]);

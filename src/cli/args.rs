@@ -81,8 +81,13 @@ fn threads(text: &str) -> std::result::Result<usize, String> {
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum Integrator {
+    /// The adaptive pair for the tolerance: Verner 7(6) from rtol 1e-5 down,
+    /// Dormand–Prince 5(4) above (--rtol, --atol).
+    Auto,
     /// Adaptive Dormand–Prince 5(4) (--rtol, --atol).
     Dp54,
+    /// Adaptive Verner 7(6), the "most efficient" pair (--rtol, --atol).
+    Vern7,
     /// Classic RK4, fixed steps (--steps-per-period).
     Rk4,
 }
@@ -132,7 +137,7 @@ pub struct CaseArgs {
     /// Absolute tolerance of the adaptive stepper [default: 1e-8].
     #[arg(long)]
     pub atol: Option<f64>,
-    /// Stepping method [default: dp54].
+    /// Stepping method [default: auto].
     #[arg(long, value_enum)]
     pub integrator: Option<Integrator>,
     /// RK4 steps per forcing period, even [default: 256].

@@ -159,23 +159,28 @@ impl CaseArgs {
             let (n, v) = name_value(kv)?;
             s.params.set(&n, v)?;
         }
-        let (rtol, atol, spp) = match s.settings.method {
-            Method::Dp54 { rtol, atol } => (rtol, atol, 256),
-            Method::Rk4 { steps_per_period } => (1e-8, 1e-8, steps_per_period),
+        let (rtol, atol) = s.settings.method.tolerances().unwrap_or((1e-8, 1e-8));
+        let (rtol, atol) = (self.rtol.unwrap_or(rtol), self.atol.unwrap_or(atol));
+        let spp = match s.settings.method {
+            Method::Rk4 { steps_per_period } => steps_per_period,
+            _ => 256,
         };
-        let rk4 = matches!(s.settings.method, Method::Rk4 { .. });
+        let rk4 = Method::Rk4 {
+            steps_per_period: self.steps_per_period.unwrap_or(spp),
+        };
+        let kept = s.settings.method;
         s.settings.method = match self.integrator {
-            Some(Integrator::Rk4) => Method::Rk4 {
-                steps_per_period: self.steps_per_period.unwrap_or(spp),
-            },
-            None if rk4 => Method::Rk4 {
-                steps_per_period: self.steps_per_period.unwrap_or(spp),
-            },
-            _ => Method::Dp54 {
-                rtol: self.rtol.unwrap_or(rtol),
-                atol: self.atol.unwrap_or(atol),
-            },
+            Some(Integrator::Rk4) => rk4,
+            Some(Integrator::Dp54) => Method::Dp54 { rtol, atol },
+            Some(Integrator::Vern7) => Method::Vern7 { rtol, atol },
+            Some(Integrator::Auto) => Method::auto(rtol, atol),
+            None if kept.tolerances().is_none() => rk4,
+            None if s.auto_pair => Method::auto(rtol, atol),
+            None => kept.with_tolerances(rtol, atol),
         };
+        if let Some(i) = self.integrator {
+            s.auto_pair = matches!(i, Integrator::Auto);
+        }
         if let Some(t) = &self.transient {
             s.settings.transient = periods("transient", t)?;
         }

@@ -14,6 +14,7 @@ use crate::engine::record::CaseRecord;
 pub use crate::engine::settings::{Chain, Method, Periods, Settings};
 use crate::engine::state::{WITH_TANGENTS, WITHOUT_TANGENTS};
 use crate::engine::stepper::Batch;
+use crate::engine::tableau::{Dp5, Vern7};
 use crate::lanes::{Mask, Real, Wide};
 
 /// Run `chains` on `threads` threads (0: all cores) with the build's lane
@@ -151,15 +152,15 @@ fn bench_n<R: Real, M: Oscillator, const N: usize>(
     b.start(if pair { R::LANES } else { 0 });
     // One loop per stepper and pairing, as in `Batch::run_pair`.
     macro_rules! timed {
-        ($step:ident) => {{
+        ($step:ident, $pair:ty) => {{
             let mut go = |n: u64| {
                 let mut lanes = 0;
                 for _ in 0..n {
                     lanes += u64::from(a.active.bits().count_ones());
-                    a.$step::<false>();
+                    a.$step::<false, $pair>();
                     if pair {
                         lanes += u64::from(b.active.bits().count_ones());
-                        b.$step::<false>();
+                        b.$step::<false, $pair>();
                     }
                 }
                 lanes
@@ -170,9 +171,10 @@ fn bench_n<R: Real, M: Oscillator, const N: usize>(
             (clock() - t0, lanes)
         }};
     }
-    if a.cross {
-        timed!(step_cross)
-    } else {
-        timed!(step)
+    match (a.cross, settings.method) {
+        (true, Method::Vern7 { .. }) => timed!(step_cross, Vern7),
+        (true, _) => timed!(step_cross, Dp5),
+        (false, Method::Vern7 { .. }) => timed!(step, Vern7),
+        (false, _) => timed!(step, Dp5),
     }
 }

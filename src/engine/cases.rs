@@ -14,7 +14,7 @@ use crate::engine::regime::{classify, regime};
 use crate::engine::settings::{Method, Settings};
 use crate::engine::state::{has_tangents, initial, orthonormalize};
 use crate::engine::stepper::{Batch, Slot, set};
-use crate::engine::tableau::{DP5_STAGES, RK4_STAGES};
+use crate::engine::tableau::{DP5_STAGES, RK4_STAGES, VERN7_STAGES};
 use crate::lanes::{Mask, Real};
 
 impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
@@ -136,6 +136,9 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
         set(&mut self.y[N - 2], i, 0.0);
         set(&mut self.y[N - 1], i, 0.0);
         self.recorder.reset_lane(i, x);
+        for e in &mut self.ext {
+            set(&mut e.theta, i, f64::NAN);
+        }
     }
 
     /// Emit lane `i`'s record, then move it to its chain's next case, the
@@ -209,7 +212,7 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             set(&mut self.y[k], i, val);
         }
         let h_max = match self.s.method {
-            Method::Dp54 { .. } => (t / 4.0).min(1.0),
+            Method::Dp54 { .. } | Method::Vern7 { .. } => (t / 4.0).min(1.0),
             Method::Rk4 { steps_per_period } => t / steps_per_period as f64,
         };
         set(&mut self.tau, i, 0.0);
@@ -254,6 +257,11 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
     }
 
     fn record(&mut self, i: usize, status: Status) -> CaseRecord<M::Params> {
+        let extremes = if status == Status::Ok {
+            (self.extreme(i, 0), self.extreme(i, 1))
+        } else {
+            (f64::NAN, f64::NAN)
+        };
         let slot = &mut self.slots[i];
         let p = slot.params.take().expect("a finishing lane holds a case");
         let t = 2.0 * PI / slot.omega;
@@ -289,8 +297,7 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             x_rms = (q2 + c * (2.0 * m + c)).max(0.0).sqrt();
             ipp = (end[2] - base[2]) / whole as f64;
             let trec = n as f64 * t;
-            x_min = self.recorder.x_min.lane(i);
-            x_max = self.recorder.x_max.lane(i);
+            (x_min, x_max) = extremes;
             if has_tangents(N) {
                 l1 = slot.lyap[0] / trec;
                 l2 = slot.lyap[1] / trec;
@@ -332,6 +339,7 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             evals: {
                 let stages = match self.s.method {
                     Method::Dp54 { .. } => DP5_STAGES,
+                    Method::Vern7 { .. } => VERN7_STAGES,
                     Method::Rk4 { .. } => RK4_STAGES,
                 };
                 let tried = self.steps.lane(i) + self.rejects.lane(i) + self.retakes.lane(i);

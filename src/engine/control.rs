@@ -48,6 +48,7 @@ pub fn accepted<R: Real>(errn: R, active: R::Mask) -> R::Mask {
 /// with error norm `errn`, `landed` the lanes that accepted a landing and
 /// `rejected_before` those whose previous step was rejected. Returns
 /// (next step, the error's own suggestion): both at most `h_max`.
+/// `exponent` is the pair's ([`crate::engine::tableau::Pair::EXPONENT`]).
 #[inline(always)]
 pub fn next_size<R: Real>(
     trial: &Trial<R>,
@@ -56,8 +57,9 @@ pub fn next_size<R: Real>(
     rejected_before: R::Mask,
     landed: R::Mask,
     h_max: R,
+    exponent: f64,
 ) -> (R, R) {
-    let suggested = next_step(trial.h, errn, rejected_before).min(h_max);
+    let suggested = next_step(trial.h, errn, rejected_before, exponent).min(h_max);
     let hn = R::select(landed, suggested.max(h_try), suggested).min(h_max);
     (hn, suggested)
 }

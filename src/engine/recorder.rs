@@ -81,10 +81,22 @@ pub(crate) fn extremum_at<R: Real>(h: R, s: &Jet<R>, e: &Jet<R>) -> (R::Mask, R,
     (has, t, x)
 }
 
+/// Where a step moved the running extremes: to a point inside it (located
+/// on the interpolant, at fraction `theta` of the step) or to its end.
+#[derive(Clone, Copy, Debug)]
+pub struct Moved<R: Real> {
+    pub min_inside: R::Mask,
+    pub max_inside: R::Mask,
+    pub min_end: R::Mask,
+    pub max_end: R::Mask,
+    pub theta: R,
+}
+
 impl<R: Real> Recorder<R> {
-    /// Take one accepted step from `s` to `e` into account, in lanes `on`.
+    /// Take one accepted step from `s` to `e` into account, in lanes `on`,
+    /// and say where the running extremes moved.
     #[inline(always)]
-    pub fn step(&mut self, on: R::Mask, h: R, s: &Jet<R>, e: &Jet<R>) {
+    pub fn step(&mut self, on: R::Mask, h: R, s: &Jet<R>, e: &Jet<R>) -> Moved<R> {
         let one = R::splat(1.0);
         let out0 = s.x.abs().ge(one);
         let out1 = e.x.abs().ge(one);
@@ -93,9 +105,21 @@ impl<R: Real> Recorder<R> {
         let mut hi = e.x;
         // Extremes between the step ends are rare: skip the root solve when
         // no lane has one.
+        let mut moved = Moved {
+            min_inside: R::none(),
+            max_inside: R::none(),
+            min_end: on & e.x.lt(self.x_min),
+            max_end: on & e.x.gt(self.x_max),
+            theta: R::splat(f64::NAN),
+        };
         if (on & (s.v * e.v).lt(R::splat(0.0))).any() {
-            let (has, xe) = interior_extremum(h, s, e);
+            let (has, theta, xe) = extremum_at(h, s, e);
             let has = has & on;
+            moved.min_inside = has & xe.lt(self.x_min.min(e.x));
+            moved.max_inside = has & xe.gt(self.x_max.max(e.x));
+            moved.min_end = moved.min_end & !moved.min_inside;
+            moved.max_end = moved.max_end & !moved.max_inside;
+            moved.theta = theta;
             lo = R::select(has, xe.min(lo), lo);
             hi = R::select(has, xe.max(hi), hi);
             let ine = xe.abs().lt(one);
@@ -105,6 +129,7 @@ impl<R: Real> Recorder<R> {
         self.x_min = R::select(on, self.x_min.min(lo), self.x_min);
         self.x_max = R::select(on, self.x_max.max(hi), self.x_max);
         self.impacts += R::select(count, one, R::splat(0.0));
+        moved
     }
 
     /// Restart lane `i` at x.

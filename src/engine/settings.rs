@@ -10,9 +10,56 @@ use std::f64::consts::PI;
 pub enum Method {
     /// Adaptive Dormand–Prince 5(4).
     Dp54 { rtol: f64, atol: f64 },
+    /// Adaptive Verner 7(6) ("most efficient" pair).
+    Vern7 { rtol: f64, atol: f64 },
     /// Classic RK4 with a fixed number of (even) steps per forcing period.
     Rk4 { steps_per_period: u32 },
 }
+
+impl Method {
+    /// (rtol, atol) of an adaptive method; `None` for fixed steps.
+    pub fn tolerances(&self) -> Option<(f64, f64)> {
+        match *self {
+            Method::Dp54 { rtol, atol } | Method::Vern7 { rtol, atol } => Some((rtol, atol)),
+            Method::Rk4 { .. } => None,
+        }
+    }
+
+    /// The adaptive pair that `auto` picks for these tolerances.
+    ///
+    /// Verner 7(6) from rtol 1e-5 down, where its larger steps outweigh its
+    /// 10 evaluations per step against DP5's 6 even at equal tolerance (at
+    /// equal error it is ahead from 1e-4 on: docs/PERFORMANCE.md, the
+    /// work–precision benchmark); DP5 above.
+    pub fn auto(rtol: f64, atol: f64) -> Method {
+        if rtol <= AUTO_VERN7_BELOW {
+            Method::Vern7 { rtol, atol }
+        } else {
+            Method::Dp54 { rtol, atol }
+        }
+    }
+
+    /// The same kind of method at other tolerances (fixed steps unchanged).
+    pub fn with_tolerances(self, rtol: f64, atol: f64) -> Method {
+        match self {
+            Method::Dp54 { .. } => Method::Dp54 { rtol, atol },
+            Method::Vern7 { .. } => Method::Vern7 { rtol, atol },
+            m @ Method::Rk4 { .. } => m,
+        }
+    }
+
+    /// The name a scenario file and `--integrator` use for it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Dp54 { .. } => "dp54",
+            Method::Vern7 { .. } => "vern7",
+            Method::Rk4 { .. } => "rk4",
+        }
+    }
+}
+
+/// [`Method::auto`] picks Verner 7(6) at and below this rtol.
+pub const AUTO_VERN7_BELOW: f64 = 1e-5;
 
 /// A number of forcing periods, fixed or by MODEL.md's reference rule.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -79,10 +126,7 @@ fn is_default_extend(e: &u32) -> bool {
 impl Default for Settings {
     fn default() -> Self {
         Settings {
-            method: Method::Dp54 {
-                rtol: 1e-8,
-                atol: 1e-8,
-            },
+            method: Method::auto(1e-8, 1e-8),
             transient: Periods::Auto,
             record: Periods::Auto,
             lyapunov: true,

@@ -1,6 +1,7 @@
 //! The lane batch: `R::LANES` cases advanced side by side, each lane with its
 //! own clock, step size, contact mode and position in its chain, and its
-//! two steppers (plain DP5/RK4 and crossing-aware DP5).
+//! two steppers (plain and crossing-aware), each over the run's embedded
+//! pair ([`Pair`]: DP5 or Verner 7(6)); plain stepping also runs RK4.
 //!
 //! A case's result depends only on its own lane: masks select per lane,
 //! nothing reduces across lanes except the "does any lane need this?" tests
@@ -19,13 +20,14 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use crate::engine::control::{accepted, next_size, trial};
 use crate::engine::crossing::locate_exit;
+use crate::engine::oscillator::Eval;
 use crate::engine::oscillator::Oscillator;
 use crate::engine::record::CaseRecord;
 use crate::engine::recorder::{Jet, Recorder};
 use crate::engine::sample::Sampler;
 use crate::engine::settings::{Chain, Method, Settings};
-use crate::engine::state::rhs;
-use crate::engine::tableau::{dp5_step, error_norm, rk4_step};
+use crate::engine::state::{has_tangents, rhs};
+use crate::engine::tableau::{Dp5, Pair, Vern7, error_norm, rk4_step};
 use crate::lanes::{Mask, Real};
 
 /// Scalar bookkeeping of one lane: where it is in its chain and case.
@@ -104,7 +106,23 @@ pub(crate) struct Batch<'a, R: Real, M: Oscillator, const N: usize> {
     pub(crate) band: R,
     /// τ of each traced lane's next side sample (+∞: none in this half).
     pub(crate) sample_at: R,
+    /// The steps holding each lane's running minimum (0) and maximum (1) of
+    /// x, where it lies inside a step, for [`Self::extreme`].
+    pub(crate) ext: [Inside<R, N>; 2],
     pub(crate) slots: Vec<Slot<M::Params>>,
+}
+
+/// An accepted step that holds a running extreme of x strictly inside it.
+#[derive(Clone, Copy)]
+pub(crate) struct Inside<R: Real, const N: usize> {
+    /// State, time and contact mode at the step's start.
+    pub(crate) y: [R; N],
+    pub(crate) tau: R,
+    pub(crate) mode: R,
+    pub(crate) h: R,
+    /// Fraction of the step at the extreme, on the interpolant; NaN where
+    /// the extreme is a step's end (exact already) or not seen yet.
+    pub(crate) theta: R,
 }
 
 pub(crate) fn set<R: Real>(r: &mut R, i: usize, v: f64) {
@@ -146,20 +164,27 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             rejects: z,
             retakes: z,
             refreshes: z,
-            cross: s.crossings && model.switching() && matches!(s.method, Method::Dp54 { .. }),
+            cross: s.crossings && model.switching() && s.method.tolerances().is_some(),
             reserve: 0,
             mode: z,
             retake: R::none(),
             switched: R::none(),
             cross_to: z,
             h_after: z,
-            band: match s.method {
+            band: match s.method.tolerances() {
                 // Far below the error a crossing makes (see crossing.rs) and
                 // above the landing's miss, which is of the order of the tolerance.
-                Method::Dp54 { rtol, atol } => R::splat(10.0 * (rtol + atol)),
-                Method::Rk4 { .. } => z,
+                Some((rtol, atol)) => R::splat(10.0 * (rtol + atol)),
+                None => z,
             },
             sample_at: R::splat(f64::INFINITY),
+            ext: [Inside {
+                y: [z; N],
+                tau: z,
+                mode: z,
+                h: z,
+                theta: R::splat(f64::NAN),
+            }; 2],
             slots: (0..R::LANES)
                 .map(|_| Slot {
                     chain: 0,
@@ -198,10 +223,11 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
     /// traced lanes' side samples).
     #[inline(always)]
     pub(crate) fn step_any<const S: bool>(&mut self) {
-        if self.cross {
-            self.step_cross::<S>()
-        } else {
-            self.step::<S>()
+        match (self.cross, self.s.method) {
+            (true, Method::Vern7 { .. }) => self.step_cross::<S, Vern7>(),
+            (true, _) => self.step_cross::<S, Dp5>(),
+            (false, Method::Vern7 { .. }) => self.step::<S, Vern7>(),
+            (false, _) => self.step::<S, Dp5>(),
         }
     }
 
@@ -214,19 +240,19 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         a.start(fill.0);
         b.start(fill.1);
         let mut n = 0u32;
-        // One loop per stepper, so each compiles with its step inlined.
+        // One loop per stepper and pair, so each compiles with its step inlined.
         macro_rules! pair_loop {
-            ($step:ident) => {
+            ($step:ident, $pair:ty) => {
                 loop {
                     let (ra, rb) = (a.active.any(), b.active.any());
                     if !(ra || rb) {
                         return;
                     }
                     if ra {
-                        a.$step::<false>();
+                        a.$step::<false, $pair>();
                     }
                     if rb {
-                        b.$step::<false>();
+                        b.$step::<false, $pair>();
                     }
                     n = n.wrapping_add(1);
                     if n % 4096 == 0 && stop.load(Ordering::Relaxed) {
@@ -235,28 +261,30 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
                 }
             };
         }
-        if a.cross {
-            pair_loop!(step_cross)
-        } else {
-            pair_loop!(step)
+        match (a.cross, a.s.method) {
+            (true, Method::Vern7 { .. }) => pair_loop!(step_cross, Vern7),
+            (true, _) => pair_loop!(step_cross, Dp5),
+            (false, Method::Vern7 { .. }) => pair_loop!(step, Vern7),
+            (false, _) => pair_loop!(step, Dp5),
         }
     }
 
-    /// One attempted plain DP5 or RK4 step in every lane, then the lanes'
-    /// events.
+    /// One attempted plain step of the pair `P` (or, for an RK4 run, of
+    /// RK4) in every lane, then the lanes' events.
     #[inline(always)]
-    pub(crate) fn step<const S: bool>(&mut self) {
-        let h_try = match self.s.method {
-            Method::Dp54 { .. } => self.h,
-            Method::Rk4 { .. } => self.h_max,
+    pub(crate) fn step<const S: bool, P: Pair>(&mut self) {
+        let tol = self.s.method.tolerances();
+        let h_try = match tol {
+            Some(_) => self.h,
+            None => self.h_max,
         };
         let tr = trial(self.tau, self.tau_end, h_try, !R::none());
         let (h, t_end) = (tr.h, tr.t_end);
         let (model, lanes, shift, mode) = (self.model, &self.lanes, self.shift, self.mode);
         let mut f = |t: R, s: &[R; N]| rhs::<R, M, N, false>(model, lanes, shift, mode, t, s);
-        let (end, errn) = match self.s.method {
-            Method::Dp54 { rtol, atol } => {
-                let end = dp5_step(&mut f, self.tau, h, t_end, &self.y, &self.k1);
+        let (end, errn) = match tol {
+            Some((rtol, atol)) => {
+                let end = P::step(&mut f, self.tau, h, t_end, &self.y, &self.k1);
                 // Tangents are error-controlled too: they are only C¹ where x crosses
                 // the backlash edge, and leaving them out costs the exponents
                 // (and, through coarser steps there, x_min/x_max) 2–3 digits.
@@ -264,26 +292,34 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
                 let errn = error_norm(&end.err, &self.y, &end.y, m, R::splat(rtol), R::splat(atol));
                 (end, errn)
             }
-            Method::Rk4 { .. } => (
+            None => (
                 rk4_step(&mut f, self.tau, h, t_end, &self.y, &self.k1),
                 R::splat(0.0),
             ),
         };
         let accept = accepted(errn, self.active);
         if S {
-            self.side_samples::<false>(accept, t_end);
+            self.side_samples::<false, P>(accept, t_end);
         }
         let jet = Jet {
             x: end.aux.x,
             v: end.aux.xd,
             a: end.aux.xdd,
         };
-        self.commit(accept, h, t_end, &end.y, &end.k, jet);
+        self.commit::<P>(accept, h, t_end, &end.y, &end.k, jet);
         let one = R::splat(1.0);
         let zero = R::splat(0.0);
-        if let Method::Dp54 { .. } = self.s.method {
+        if tol.is_some() {
             let landed = accept & tr.land;
-            let (hn, _) = next_size(&tr, h_try, errn, self.rejected, landed, self.h_max);
+            let (hn, _) = next_size(
+                &tr,
+                h_try,
+                errn,
+                self.rejected,
+                landed,
+                self.h_max,
+                P::EXPONENT,
+            );
             self.h = R::select(self.active, hn, self.h);
             self.rejected = self.active & !accept;
         }
@@ -296,13 +332,13 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         }
     }
 
-    /// [`Self::step`] for crossing-aware DP5: a step in each lane's contact
-    /// mode; a trial that leaves its mode is dropped and taken again up to
-    /// the crossing, where the lane enters the next mode.
+    /// [`Self::step`] for crossing-aware stepping: a step in each lane's
+    /// contact mode; a trial that leaves its mode is dropped and taken again
+    /// up to the crossing, where the lane enters the next mode.
     #[inline(always)]
-    pub(crate) fn step_cross<const S: bool>(&mut self) {
-        let Method::Dp54 { rtol, atol } = self.s.method else {
-            unreachable!("crossing-aware stepping is DP5 only")
+    pub(crate) fn step_cross<const S: bool, P: Pair>(&mut self) {
+        let Some((rtol, atol)) = self.s.method.tolerances() else {
+            unreachable!("crossing-aware stepping is adaptive only")
         };
         let h_try = self.h;
         // A retake must end on its crossing, not be stretched to a landing.
@@ -310,7 +346,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let (h, t_end) = (tr.h, tr.t_end);
         let (model, lanes, shift, mode) = (self.model, &self.lanes, self.shift, self.mode);
         let mut f = |t: R, s: &[R; N]| rhs::<R, M, N, true>(model, lanes, shift, mode, t, s);
-        let end = dp5_step(&mut f, self.tau, h, t_end, &self.y, &self.k1);
+        let end = P::step(&mut f, self.tau, h, t_end, &self.y, &self.k1);
         let m = N - 2;
         let errn = error_norm(&end.err, &self.y, &end.y, m, R::splat(rtol), R::splat(atol));
         let ok = accepted(errn, self.active);
@@ -323,13 +359,22 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let exit = locate_exit(ok & !self.retake, h, &self.jet, &jet, self.mode, self.band);
         let accept = ok & !exit.mask;
         if S {
-            self.side_samples::<true>(accept, t_end);
+            self.side_samples::<true, P>(accept, t_end);
         }
-        self.commit(accept, h, t_end, &end.y, &end.k, jet);
+        self.commit::<P>(accept, h, t_end, &end.y, &end.k, jet);
         let one = R::splat(1.0);
         let zero = R::splat(0.0);
         let land = tr.land;
-        let (hn, suggested) = next_size(&tr, h_try, errn, self.rejected, accept & land, self.h_max);
+        let landed = accept & land;
+        let (hn, suggested) = next_size(
+            &tr,
+            h_try,
+            errn,
+            self.rejected,
+            landed,
+            self.h_max,
+            P::EXPONENT,
+        );
         let edge = accept & self.retake;
         // Switching back at the same point would never end (x′ = 0 on the
         // edge): take half the step in the mode instead, then switch.
@@ -355,7 +400,14 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         // A new mode needs the derivative on its branch.
         let fresh = (edge | now) & !bad;
         if fresh.any() {
-            self.refresh(fresh);
+            let new = self.refresh(fresh);
+            if P::REFINE && has_tangents(N) {
+                let fixed = self.correct_tangents(edge & !bad, &end.aux, &new, h);
+                if fixed.any() {
+                    // The tangents' derivatives, for the corrected tangents.
+                    self.refresh(fixed);
+                }
+            }
         }
         let landed = accept & land & !bad;
         if (bad | landed).any() {
@@ -368,7 +420,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
     /// method from the step's start to each sample time, in the lane's
     /// mode (`C`: crossing-aware), without touching the lane's state.
     #[inline(never)]
-    fn side_samples<const C: bool>(&mut self, accept: R::Mask, t_end: R) {
+    fn side_samples<const C: bool, P: Pair>(&mut self, accept: R::Mask, t_end: R) {
         loop {
             let due = accept & self.sample_at.le(t_end);
             if !due.any() {
@@ -379,8 +431,8 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             let (model, lanes, shift, mode) = (self.model, &self.lanes, self.shift, self.mode);
             let mut f = |t: R, s: &[R; N]| rhs::<R, M, N, C>(model, lanes, shift, mode, t, s);
             let end = match self.s.method {
-                Method::Dp54 { .. } => dp5_step(&mut f, self.tau, h, ts, &self.y, &self.k1),
                 Method::Rk4 { .. } => rk4_step(&mut f, self.tau, h, ts, &self.y, &self.k1),
+                _ => P::step(&mut f, self.tau, h, ts, &self.y, &self.k1),
             };
             let bits = due.bits();
             for i in (0..R::LANES).filter(|i| bits >> i & 1 == 1) {
@@ -395,8 +447,36 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
     /// Take the trial's end (state, derivative, jet, time) in the lanes of
     /// `accept`, after the recorder has seen the step.
     #[inline(always)]
-    fn commit(&mut self, accept: R::Mask, h: R, t_end: R, y: &[R; N], k: &[R; N], jet: Jet<R>) {
-        self.recorder.step(accept & self.rec, h, &self.jet, &jet);
+    fn commit<P: Pair>(
+        &mut self,
+        accept: R::Mask,
+        h: R,
+        t_end: R,
+        y: &[R; N],
+        k: &[R; N],
+        jet: Jet<R>,
+    ) {
+        let moved = self.recorder.step(accept & self.rec, h, &self.jet, &jet);
+        let keep = if P::REFINE { 2 } else { 0 };
+        for (k, inside, end) in [
+            (0, moved.min_inside, moved.min_end),
+            (1, moved.max_inside, moved.max_end),
+        ]
+        .into_iter()
+        .take(keep)
+        {
+            let e = &mut self.ext[k];
+            e.theta = R::select(end, R::splat(f64::NAN), e.theta);
+            if inside.any() {
+                e.theta = R::select(inside, moved.theta, e.theta);
+                e.tau = R::select(inside, self.tau, e.tau);
+                e.h = R::select(inside, h, e.h);
+                e.mode = R::select(inside, self.mode, e.mode);
+                for (s, y) in e.y.iter_mut().zip(&self.y) {
+                    *s = R::select(inside, *y, *s);
+                }
+            }
+        }
         for i in 0..N {
             self.y[i] = R::select(accept, y[i], self.y[i]);
             self.k1[i] = R::select(accept, k[i], self.k1[i]);
@@ -426,8 +506,60 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
                 | tried.gt(R::splat(self.s.max_steps as f64)))
     }
 
-    /// Evaluate the derivative (and jet) afresh in the lanes of `m`.
-    pub(crate) fn refresh(&mut self, m: R::Mask) {
+    /// Lane `i`'s running minimum (`k` = 0) or maximum (1) of x in its
+    /// record. One located inside a step on the quintic interpolant is only
+    /// fifth-order accurate, which Verner's larger steps would show: for
+    /// such a pair ([`Pair::REFINE`]) it is refined by side steps
+    /// of the pair from the step's start to the extreme (Newton on x′ = 0,
+    /// two iterations), once per case.
+    pub(crate) fn extreme(&self, i: usize, k: usize) -> f64 {
+        let interp = [self.recorder.x_min, self.recorder.x_max][k].lane(i);
+        if !self.ext[k].theta.lane(i).is_finite() {
+            return interp;
+        }
+        let x = match self.s.method {
+            Method::Vern7 { .. } if Vern7::REFINE => self.refine::<Vern7>(k).lane(i),
+            Method::Dp54 { .. } if Dp5::REFINE => self.refine::<Dp5>(k).lane(i),
+            _ => return interp,
+        };
+        // A refinement far from the interpolant would be a failed Newton
+        // (no such case seen); the interpolant is then the better value.
+        if x.is_finite() && (x - interp).abs() <= 1e-3 * (1.0 + interp.abs()) {
+            x
+        } else {
+            interp
+        }
+    }
+
+    /// x at the extreme held in `self.ext[k]`, all lanes (see [`Self::extreme`]).
+    fn refine<P: Pair>(&self, k: usize) -> R {
+        let e = &self.ext[k];
+        let (model, lanes, shift, mode, cross) =
+            (self.model, &self.lanes, self.shift, e.mode, self.cross);
+        let mut f = |t: R, s: &[R; N]| {
+            if cross {
+                rhs::<R, M, N, true>(model, lanes, shift, mode, t, s)
+            } else {
+                rhs::<R, M, N, false>(model, lanes, shift, mode, t, s)
+            }
+        };
+        let (k1, _) = f(e.tau, &e.y);
+        let mut dt = e.theta * e.h;
+        let mut x = R::splat(f64::NAN);
+        for _ in 0..2 {
+            let end = P::step(&mut f, e.tau, dt, e.tau + dt, &e.y, &k1);
+            let (xs, v, a) = (end.aux.x, end.aux.xd, end.aux.xdd);
+            let d = -v / a;
+            // x at the root of the local parabola's slope.
+            x = (R::splat(0.5) * v).mul_add(d, xs);
+            dt += d;
+        }
+        x
+    }
+
+    /// Evaluate the derivative (and jet) afresh in the lanes of `m`; returns
+    /// the evaluation (all lanes).
+    pub(crate) fn refresh(&mut self, m: R::Mask) -> Eval<R> {
         let (model, lanes, shift, mode) = (self.model, &self.lanes, self.shift, self.mode);
         let (d, e) = if self.cross {
             rhs::<R, M, N, true>(model, lanes, shift, mode, self.tau, &self.y)
@@ -443,5 +575,33 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             v: R::select(m, e.xd, self.jet.v),
             a: R::select(m, e.xdd, self.jet.a),
         };
+        e
+    }
+
+    /// Correct the tangents of lanes `on`, which just entered a new mode at
+    /// the end of a retake, for where the crossing really was.
+    ///
+    /// The retake ends where the quintic interpolant put the crossing; x
+    /// there misses the edge by δx, so the true crossing was δt = δx/x′
+    /// before the step's end. The state's error from switching δt late is
+    /// second order in δt (the field is continuous), but the tangents' is
+    /// first order: ∂y″/∂y jumps by Δ at the edge, so each tangent's
+    /// velocity is short by Δ·δt·δy. Verner's steps are long enough for that
+    /// to show in the Lyapunov exponents; it is added here (`old`: the
+    /// evaluation in the mode left, `new`: in the mode entered, both at the
+    /// lane's point). Returns the lanes corrected.
+    fn correct_tangents(&mut self, on: R::Mask, old: &Eval<R>, new: &Eval<R>, h: R) -> R::Mask {
+        let one = R::splat(1.0);
+        let edge = R::select(old.x.gt(R::splat(0.0)), one, -one);
+        let dt = (old.x - edge) / old.xd;
+        // Near a graze (x′ → 0) δt is no longer small: leave those lanes.
+        let on = on & dt.finite() & dt.abs().le(R::splat(1e-2) * h);
+        if on.any() {
+            let dk = (new.dacc_dy - old.dacc_dy) * dt;
+            for j in [2, 4] {
+                self.y[j + 1] = R::select(on, dk.mul_add(self.y[j], self.y[j + 1]), self.y[j + 1]);
+            }
+        }
+        on
     }
 }

@@ -1,20 +1,28 @@
-//! Runge–Kutta steps over [`Real`] lanes: adaptive Dormand–Prince 5(4) and
-//! classic fixed-step RK4.
+//! Runge–Kutta steps over [`Real`] lanes: the adaptive embedded pairs
+//! ([`Pair`]: Dormand–Prince 5(4), Verner 7(6)) and classic fixed-step RK4.
 //!
-//! Both take the derivative at the start of the step (`k1`) and return the one
-//! at its end, so the derivative is evaluated once per stage (DP5 is FSAL: its
-//! seventh stage is the first of the next step). Step size, error and
-//! accept/reject are per lane; the caller selects lane by lane with masks.
+//! Every step takes the derivative at the start of the step (`k1`) and returns
+//! the one at its end, so the derivative is evaluated once per stage (DP5 is
+//! FSAL: its seventh stage is the first of the next step; Verner's pair ends
+//! with one evaluation at the new point, which is the next step's first
+//! stage). Step size, error and accept/reject are per lane; the caller selects
+//! lane by lane with masks.
 //!
 //! # Method
 //! Dormand & Prince's RK5(4)7M pair with the error estimate of its embedded
-//! fourth-order solution and the standard step controller
-//! `h·min(fac_max, max(fac_min, 0.9·err^(−1/5)))` (Hairer, Nørsett & Wanner,
-//! *Solving ODEs I*, §II.4–5).
+//! fourth-order solution, and Verner's "most efficient" 7(6) pair (10 stages)
+//! with that of its sixth-order one, both under the standard step controller
+//! `h·min(fac_max, max(fac_min, 0.9·err^(−1/(q+1))))`, q the lower order
+//! (Hairer, Nørsett & Wanner, *Solving ODEs I*, §II.4–5). Each step is written
+//! out stage by stage, so the compiler sees constant coefficients and no
+//! zero terms.
 //!
 //! # References
 //! J. R. Dormand, P. J. Prince, *A family of embedded Runge–Kutta formulae*,
 //! J. Comput. Appl. Math. 6 (1980) 19–26.
+//! J. H. Verner, *Numerically optimal Runge–Kutta pairs with interpolants*,
+//! Numer. Algorithms 53 (2010) 383–396; coefficients of the pair
+//! RKV76.IIa ("efficient"), rounded to f64.
 
 use crate::lanes::Real;
 
@@ -157,6 +165,264 @@ pub fn rk4_step<R: Real, A, const N: usize>(
     }
 }
 
+// Verner's efficient 7(6) pair: nodes, stage rows (a_i2 = 0 for i ≥ 4), the
+// seventh-order weights and the error weights b − d̂ (d̂: the sixth order).
+const V_C: [f64; 8] = [
+    0.005,
+    0.10888888888888888,
+    0.16333333333333333,
+    0.4555,
+    0.6095094489978381,
+    0.884,
+    0.925,
+    1.0,
+];
+const V_A3: [f64; 2] = [-1.07679012345679, 1.185679012345679];
+const V_A4: [f64; 2] = [0.04083333333333333, 0.1225];
+const V_A5: [f64; 3] = [0.6389139236255726, -2.455672638223657, 2.272258714598084];
+const V_A6: [f64; 4] = [
+    -2.6615773750187572,
+    10.804513886456137,
+    -8.3539146573962,
+    0.820487594956657,
+];
+const V_A7: [f64; 5] = [
+    6.067741434696771,
+    -24.711273635911084,
+    20.427517930788895,
+    -1.9061579788166472,
+    1.006172249242068,
+];
+const V_A8: [f64; 6] = [
+    12.054670076253203,
+    -49.75478495046899,
+    41.142888638604674,
+    -4.461760149974004,
+    2.042334822239175,
+    -0.09834843665406108,
+];
+const V_A9: [f64; 7] = [
+    10.138146522881808,
+    -42.6411360317175,
+    35.76384003992257,
+    -4.3480228403929075,
+    2.0098622683770357,
+    0.3487490460338272,
+    -0.27143900510483127,
+];
+const V_A10: [f64; 6] = [
+    -45.030072034298676,
+    187.3272437654589,
+    -154.02882369350186,
+    18.56465306347536,
+    -7.141809679295079,
+    1.3088085781613785,
+];
+// Weights of stages 1, 4–9 (b₂ = b₃ = b₁₀ = 0).
+const V_B: [f64; 7] = [
+    0.04715561848627222,
+    0.25750564298434153,
+    0.2621665397741262,
+    0.15216092656738558,
+    0.49399691700324844,
+    -0.29430311714032503,
+    0.0813174723249511,
+];
+// Error weights of stages 1, 4–10.
+const V_E: [f64; 8] = [
+    0.0025470118799310456,
+    -0.00965839487279575,
+    0.0420647097563969,
+    -0.0666822437469301,
+    0.26500974646212816,
+    -0.29430311714032503,
+    0.0813174723249511,
+    -0.020295184663356284,
+];
+
+/// Right-hand-side evaluations per attempted Verner 7(6) step: nine stages
+/// after the first, and the derivative at the new point (the next first).
+pub const VERN7_STAGES: u64 = 10;
+
+/// One Verner 7(6) step of size `h` from `(t, y)` with `k1 = f(t, y)`; as
+/// [`dp5_step`], the derivative at the end is evaluated at exactly `t_end`.
+#[inline(always)]
+pub fn vern7_step<R: Real, A, const N: usize>(
+    f: &mut impl FnMut(R, &[R; N]) -> ([R; N], A),
+    t: R,
+    h: R,
+    t_end: R,
+    y: &[R; N],
+    k1: &[R; N],
+) -> StepEnd<R, A, N> {
+    let st = |c: f64| R::splat(c).mul_add(h, t);
+    let (a3, a4, a5, a6) = (V_A3, V_A4, V_A5, V_A6);
+    let (a7, a8, a9, a10) = (V_A7, V_A8, V_A9, V_A10);
+    let (k2, _) = f(st(V_C[0]), &comb(y, h, &[(V_C[0], k1)]));
+    let (k3, _) = f(st(V_C[1]), &comb(y, h, &[(a3[0], k1), (a3[1], &k2)]));
+    let (k4, _) = f(st(V_C[2]), &comb(y, h, &[(a4[0], k1), (a4[1], &k3)]));
+    let y5 = comb(y, h, &[(a5[0], k1), (a5[1], &k3), (a5[2], &k4)]);
+    let (k5, _) = f(st(V_C[3]), &y5);
+    let y6 = comb(
+        y,
+        h,
+        &[(a6[0], k1), (a6[1], &k3), (a6[2], &k4), (a6[3], &k5)],
+    );
+    let (k6, _) = f(st(V_C[4]), &y6);
+    let y7 = comb(
+        y,
+        h,
+        &[
+            (a7[0], k1),
+            (a7[1], &k3),
+            (a7[2], &k4),
+            (a7[3], &k5),
+            (a7[4], &k6),
+        ],
+    );
+    let (k7, _) = f(st(V_C[5]), &y7);
+    let y8 = comb(
+        y,
+        h,
+        &[
+            (a8[0], k1),
+            (a8[1], &k3),
+            (a8[2], &k4),
+            (a8[3], &k5),
+            (a8[4], &k6),
+            (a8[5], &k7),
+        ],
+    );
+    let (k8, _) = f(st(V_C[6]), &y8);
+    let y9 = comb(
+        y,
+        h,
+        &[
+            (a9[0], k1),
+            (a9[1], &k3),
+            (a9[2], &k4),
+            (a9[3], &k5),
+            (a9[4], &k6),
+            (a9[5], &k7),
+            (a9[6], &k8),
+        ],
+    );
+    let (k9, _) = f(t + h, &y9);
+    let y10 = comb(
+        y,
+        h,
+        &[
+            (a10[0], k1),
+            (a10[1], &k3),
+            (a10[2], &k4),
+            (a10[3], &k5),
+            (a10[4], &k6),
+            (a10[5], &k7),
+        ],
+    );
+    let (k10, _) = f(t + h, &y10);
+    let b = V_B;
+    let yn = comb(
+        y,
+        h,
+        &[
+            (b[0], k1),
+            (b[1], &k4),
+            (b[2], &k5),
+            (b[3], &k6),
+            (b[4], &k7),
+            (b[5], &k8),
+            (b[6], &k9),
+        ],
+    );
+    let (kn, aux) = f(t_end, &yn);
+    let e = V_E;
+    let z = [R::splat(0.0); N];
+    let err = comb(
+        &z,
+        h,
+        &[
+            (e[0], k1),
+            (e[1], &k4),
+            (e[2], &k5),
+            (e[3], &k6),
+            (e[4], &k7),
+            (e[5], &k8),
+            (e[6], &k9),
+            (e[7], &k10),
+        ],
+    );
+    StepEnd {
+        y: yn,
+        k: kn,
+        aux,
+        err,
+    }
+}
+
+/// An adaptive embedded pair: its step and what the controller and the
+/// evaluation count need to know of it. The lane batch is compiled once per
+/// pair, so every step is inlined with its constant coefficients.
+pub trait Pair {
+    /// Right-hand-side evaluations per attempted step.
+    const EVALS: u64;
+    /// −1/(q + 1), q the order of the lower solution: the controller's exponent.
+    const EXPONENT: f64;
+    /// The pair's order is above the quintic Hermite interpolant's (fifth),
+    /// so what is located on it is refined ([`crate::engine::stepper`]): the
+    /// extremes of x on side steps, the tangents at a crossing for its
+    /// interpolated time. For DP5 the interpolant is at its order.
+    const REFINE: bool;
+    /// One step, as [`dp5_step`].
+    fn step<R: Real, A, const N: usize>(
+        f: &mut impl FnMut(R, &[R; N]) -> ([R; N], A),
+        t: R,
+        h: R,
+        t_end: R,
+        y: &[R; N],
+        k1: &[R; N],
+    ) -> StepEnd<R, A, N>;
+}
+
+/// Dormand–Prince 5(4).
+pub struct Dp5;
+/// Verner's efficient 7(6).
+pub struct Vern7;
+
+impl Pair for Dp5 {
+    const EVALS: u64 = DP5_STAGES;
+    const EXPONENT: f64 = -0.2;
+    const REFINE: bool = false;
+    #[inline(always)]
+    fn step<R: Real, A, const N: usize>(
+        f: &mut impl FnMut(R, &[R; N]) -> ([R; N], A),
+        t: R,
+        h: R,
+        t_end: R,
+        y: &[R; N],
+        k1: &[R; N],
+    ) -> StepEnd<R, A, N> {
+        dp5_step(f, t, h, t_end, y, k1)
+    }
+}
+
+impl Pair for Vern7 {
+    const EVALS: u64 = VERN7_STAGES;
+    const EXPONENT: f64 = -1.0 / 7.0;
+    const REFINE: bool = true;
+    #[inline(always)]
+    fn step<R: Real, A, const N: usize>(
+        f: &mut impl FnMut(R, &[R; N]) -> ([R; N], A),
+        t: R,
+        h: R,
+        t_end: R,
+        y: &[R; N],
+        k1: &[R; N],
+    ) -> StepEnd<R, A, N> {
+        vern7_step(f, t, h, t_end, y, k1)
+    }
+}
+
 /// Hairer's scaled RMS error norm over the first `m` components.
 #[inline(always)]
 pub fn error_norm<R: Real, const N: usize>(
@@ -176,12 +442,13 @@ pub fn error_norm<R: Real, const N: usize>(
     (s * R::splat(1.0 / m as f64)).sqrt()
 }
 
-/// The next step size from an error norm: grows at most 10×, shrinks at most
-/// 5×, never grows right after a rejection.
+/// The next step size from an error norm and the pair's exponent
+/// ([`Pair::EXPONENT`]): grows at most 10×, shrinks at most 5×, never grows
+/// right after a rejection.
 #[inline(always)]
-pub fn next_step<R: Real>(h: R, err: R, rejected_before: R::Mask) -> R {
-    // err^(−1/5); the floor keeps ln finite when the error vanishes.
-    let fac = R::splat(0.9) * (R::splat(-0.2) * err.max(R::splat(1e-30)).ln()).exp();
+pub fn next_step<R: Real>(h: R, err: R, rejected_before: R::Mask, exponent: f64) -> R {
+    // err^exponent; the floor keeps ln finite when the error vanishes.
+    let fac = R::splat(0.9) * (R::splat(exponent) * err.max(R::splat(1e-30)).ln()).exp();
     let hi = R::select(rejected_before, R::splat(1.0), R::splat(10.0));
     h * fac.min(hi).max(R::splat(0.2))
 }
@@ -215,6 +482,24 @@ mod tests {
         let p4 = (global_error(rk4_step, 20) / global_error(rk4_step, 40)).log2();
         assert!((p5 - 5.0).abs() < 0.3, "DP5 order {p5}");
         assert!((p4 - 4.0).abs() < 0.2, "RK4 order {p4}");
+    }
+
+    #[test]
+    fn observed_order_of_verner_is_seven() {
+        let p7 = (global_error(vern7_step, 5) / global_error(vern7_step, 10)).log2();
+        assert!((p7 - 7.0).abs() < 0.3, "Verner order {p7}");
+        assert!(global_error(vern7_step, 10) < 1e-8);
+    }
+
+    #[test]
+    fn verner_error_estimate_is_seventh_order_local() {
+        // A nonlinear problem, so no stage can be exact by symmetry.
+        let mut f = |_t: f64, y: &[f64; 2]| ([y[1], -y[0].sin()], ());
+        let y = [1.0, 0.0];
+        let k = f(0.0, &y).0;
+        let e1 = vern7_step(&mut f, 0.0, 0.2, 0.2, &y, &k).err[0].abs();
+        let e2 = vern7_step(&mut f, 0.0, 0.1, 0.1, &y, &k).err[0].abs();
+        assert!((e1 / e2).log2() > 6.5, "{}", (e1 / e2).log2());
     }
 
     #[test]

@@ -262,15 +262,14 @@ impl File {
             s.start = Some((st.x0, st.v0));
         }
         if let Some(i) = self.integration {
-            let (rtol, atol) = match s.settings.method {
-                Method::Dp54 { rtol, atol } => (rtol, atol),
-                Method::Rk4 { .. } => (1e-8, 1e-8),
-            };
-            s.settings.method = match i.integrator.as_deref().unwrap_or("dp54") {
-                "dp54" => Method::Dp54 {
-                    rtol: i.rtol.unwrap_or(rtol),
-                    atol: i.atol.unwrap_or(atol),
-                },
+            let (rtol, atol) = s.settings.method.tolerances().unwrap_or((1e-8, 1e-8));
+            let (rtol, atol) = (i.rtol.unwrap_or(rtol), i.atol.unwrap_or(atol));
+            let name = i.integrator.as_deref().unwrap_or("auto");
+            s.auto_pair = name == "auto";
+            s.settings.method = match name {
+                "auto" => Method::auto(rtol, atol),
+                "dp54" => Method::Dp54 { rtol, atol },
+                "vern7" => Method::Vern7 { rtol, atol },
                 "rk4" => Method::Rk4 {
                     steps_per_period: i.steps_per_period.unwrap_or(256),
                 },
@@ -278,7 +277,7 @@ impl File {
                     return Err(Error::Parse {
                         name: "integration.integrator".into(),
                         text: other.into(),
-                        why: "expected dp54 or rk4".into(),
+                        why: "expected auto, dp54, vern7 or rk4".into(),
                     });
                 }
             };
@@ -368,9 +367,16 @@ impl File {
             Periods::Fixed(n) => PeriodsValue::Num(n),
         };
         let text = |r: &Range| RangeValue::Text(format!("{}:{}:{}", r.start, r.stop, r.count));
-        let (integrator, rtol, atol, spp) = match s.settings.method {
-            Method::Dp54 { rtol, atol } => ("dp54", Some(rtol), Some(atol), None),
-            Method::Rk4 { steps_per_period } => ("rk4", None, None, Some(steps_per_period)),
+        let m = s.settings.method;
+        let (rtol, atol) = m.tolerances().unzip();
+        let spp = match m {
+            Method::Rk4 { steps_per_period } => Some(steps_per_period),
+            _ => None,
+        };
+        let integrator = if s.auto_pair && rtol.is_some() {
+            "auto"
+        } else {
+            m.name()
         };
         File {
             name: Some(s.name.clone()),

@@ -97,6 +97,11 @@ pub struct Scenario<M: Model = Gear> {
     /// when off.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub continuation: Option<Continuation>,
+    /// The adaptive pair is picked by the tolerance ([`Method::auto`]): the
+    /// default, and `--integrator auto`. Not in the JSON: the method it
+    /// picked is, and that is what a resume compares.
+    #[serde(skip)]
+    pub auto_pair: bool,
 }
 
 /// A scan's `[continuation]` section: the branches of every line's stable
@@ -199,6 +204,7 @@ impl<M: Model> Scenario<M> {
             starts: 0,
             strobe: None,
             continuation: None,
+            auto_pair: true,
         }
     }
 
@@ -459,7 +465,7 @@ pub fn validate_settings(s: &Settings) -> Result<()> {
         })
     };
     match s.method {
-        Method::Dp54 { rtol, atol } => {
+        Method::Dp54 { rtol, atol } | Method::Vern7 { rtol, atol } => {
             for (name, v) in [("rtol", rtol), ("atol", atol)] {
                 if !(v.is_finite() && v > 0.0 && v < 1.0) {
                     return bad(name, v.to_string(), "a tolerance must be in (0, 1)");
