@@ -59,10 +59,12 @@ def rest_state(f_p, eta):
 
 # ---------------------------------------------------------------- SciPy peer
 def scipy_case(job):
-    """One case with solve_ivp(RK45): transient, then record with quadratures."""
+    """One case with solve_ivp (RK45, or the method named sixth in the job):
+    transient, then record with quadratures; also the state at the record's end."""
     from scipy.integrate import solve_ivp
 
-    p, n_t, n_s, rtol, atol = job
+    p, n_t, n_s, rtol, atol = job[:5]
+    method = job[5] if len(job) > 5 else "RK45"
     w, xi, eta, f_p = p["omega"], p["xi"], p["eta"], p["f_p"]
     split = lambda a, ph: (a * math.cos(ph), a * math.sin(ph))
     pc, ps = split(p["lambda_pa1"], p["phi_p1"])
@@ -90,17 +92,18 @@ def scipy_case(job):
     T = 2.0 * math.pi / w
     x0, v0 = rest_state(f_p, eta)
     t0 = time.perf_counter()
-    a = solve_ivp(rhs, (0.0, n_t * T), [x0, v0, 0.0, 0.0], method="RK45", rtol=rtol, atol=atol)
+    a = solve_ivp(rhs, (0.0, n_t * T), [x0, v0, 0.0, 0.0], method=method, rtol=rtol, atol=atol)
     c = a.y[0, -1]
     shift[0] = c
-    b = solve_ivp(rhs, (n_t * T, (n_t + n_s) * T), [c, a.y[1, -1], 0.0, 0.0], method="RK45",
+    b = solve_ivp(rhs, (n_t * T, (n_t + n_s) * T), [c, a.y[1, -1], 0.0, 0.0], method=method,
                   rtol=rtol, atol=atol)
     secs = time.perf_counter() - t0
     tw = n_s * T
     m, q2 = b.y[2, -1] / tw, b.y[3, -1] / tw
     ok = a.status == 0 and b.status == 0
     return {"x_mean": c + m, "x_rms": math.sqrt(max(0.0, q2 + c * (2 * m + c))) if ok else math.nan,
-            "nfev": a.nfev + b.nfev, "secs": secs}
+            "nfev": a.nfev + b.nfev, "secs": secs,
+            "x_end": b.y[0, -1] if ok else math.nan, "v_end": b.y[1, -1] if ok else math.nan}
 
 
 def _import_scipy(*_):
@@ -142,8 +145,9 @@ def boost_input(d, a):
     return "\n".join(lines) + "\n"
 
 
-def run_boost(exe, inp, a, norm):
-    cmd = [str(exe), "--rtol", repr(a.rtol), "--atol", repr(a.atol), "--threads", str(a.threads), "--norm", norm]
+def run_boost(exe, inp, a, norm, stepper="dopri5"):
+    cmd = [str(exe), "--rtol", repr(a.rtol), "--atol", repr(a.atol), "--threads", str(a.threads), "--norm", norm,
+           "--stepper", stepper]
     t0 = time.perf_counter()
     r = subprocess.run(cmd, input=inp, capture_output=True, text=True)
     wall = time.perf_counter() - t0
@@ -152,7 +156,8 @@ def run_boost(exe, inp, a, norm):
     inner = float(re.search(r"integration_s ([0-9.]+)", r.stderr).group(1))
     rows = [l.split() for l in r.stdout.splitlines()]
     res = pd.DataFrame({"x_mean": [float(x[1]) for x in rows], "x_rms": [float(x[2]) for x in rows],
-                        "steps": [int(x[3]) for x in rows], "rejected": [int(x[4]) for x in rows]})
+                        "steps": [int(x[3]) for x in rows], "rejected": [int(x[4]) for x in rows],
+                        "x_end": [float(x[5]) for x in rows], "v_end": [float(x[6]) for x in rows]})
     return wall, inner, res
 
 

@@ -1,7 +1,8 @@
 // gear_odeint.cpp: the gear-pair model of MODEL.md (relative form, sine STE,
-// first harmonics only) integrated with Boost.Odeint's Dormand–Prince 5(4),
-// one case per OpenMP iteration. A peer for scripts/bench_peers.py, which
-// builds it with
+// first harmonics only) integrated with Boost.Odeint's Dormand–Prince 5(4)
+// (or, with --stepper, Fehlberg 7(8) or Bulirsch–Stoer), one case per OpenMP
+// iteration. A peer for scripts/bench_peers.py and scripts/work_precision.py,
+// which build it with
 //     g++ -O3 -march=native -fopenmp -std=c++17 gear_odeint.cpp -o gear_odeint
 // against Debian's libboost-dev (header-only Odeint).
 //
@@ -10,7 +11,10 @@
 // transient), resets two quadrature states Q1 = ∫(x − c), Q2 = ∫(x − c)²
 // with c = x at the start of the record (as gearscan does, which keeps the
 // variance free of cancellation), integrates n_S more periods and reports
-// x_mean = c + Q1/(n_S T), x_rms = sqrt(Q2/(n_S T) + c (2 Q1/(n_S T) + c)).
+// x_mean = c + Q1/(n_S T), x_rms = sqrt(Q2/(n_S T) + c (2 Q1/(n_S T) + c)),
+// and the state (x, x') at the end of the record, t = (n_T + n_S) T: the
+// time of gearscan's last strobe sample (k = n_S − 1 of its `strobe` table;
+// gearscan's periods start at phase 0, t = 0 of the case).
 //
 // Choices made to give Odeint its fastest reasonable form:
 //  * state is a fixed-size std::array<double, 4> (x, x', Q1, Q2): no heap,
@@ -29,6 +33,16 @@
 //    to ~5× across ω);
 //  * initial step 1e-3 (gearscan's), no maximum step (Odeint's default).
 //
+// Stepper (--stepper), all driven by the same loop:
+//  * `dopri5` (default): make_controlled(atol, rtol, runge_kutta_dopri5), as
+//    above;
+//  * `fehlberg78`: make_controlled(atol, rtol, runge_kutta_fehlberg78), the
+//    non-FSAL controlled Runge–Kutta–Fehlberg 7(8) (13 right-hand sides per
+//    step);
+//  * `bulirsch_stoer`: bulirsch_stoer(atol, rtol), Odeint's extrapolation
+//    stepper with order and step control (its own error checker, Odeint's
+//    norm only).
+//
 // Error control (--norm):
 //  * `odeint` (default): Odeint's default_error_checker, i.e. the max norm over
 //    all four components of |err| / (atol + rtol (|x_old| + dt |x'_old|)),
@@ -41,9 +55,10 @@
 // Input (stdin): one case per line,
 //     omega xi eta f_p lambda_pa1 phi_p1 lambda_ga1 phi_g1 k_a1 phi_k1 e_0 e_r1 phi_r1 x0 v0 n_T n_S
 // Output (stdout): one line per case, in input order,
-//     index x_mean x_rms steps rejected
+//     index x_mean x_rms steps rejected x_end v_end
 // and on stderr `integration_s <wall seconds of the OpenMP loop>`.
 // Usage: gear_odeint [--rtol R] [--atol A] [--threads N] [--norm odeint|rms2]
+//                    [--stepper dopri5|fehlberg78|bulirsch_stoer]
 
 #include <array>
 #include <cmath>
@@ -70,6 +85,7 @@ struct Case {
 struct Result {
     double x_mean, x_rms;
     long steps, rejected;
+    double x_end, v_end;
 };
 
 // The right-hand side, relative form: x'' + D x' + K f(x) = F − e''.
@@ -119,6 +135,13 @@ struct Rms2Checker {
     }
 };
 
+// Controlled Runge–Kutta steppers with FSAL and Bulirsch–Stoer keep state
+// that a changed right-hand side invalidates; the others have none.
+template <class Stepper>
+static auto reset_stepper(Stepper& st, int) -> decltype(st.reset(), void()) { st.reset(); }
+template <class Stepper>
+static void reset_stepper(Stepper&, long) {}
+
 // Advance from t to t_end exactly, counting steps; dt carries over.
 template <class Stepper>
 static void advance(Stepper& st, Gear& g, state& y, double& t, double t_end, double& dt,
@@ -150,24 +173,26 @@ static Result run_case(const Case& c, Stepper st) {
     const double T = 2 * M_PI / c.omega;
     state y{c.x0, c.v0, 0.0, 0.0};
     double t = 0.0, dt = 1e-3;
-    Result r{NAN, NAN, 0, 0};
+    Result r{NAN, NAN, 0, 0, NAN, NAN};
     advance(st, g, y, t, c.n_t * T, dt, r.steps, r.rejected);
     // Start the record: quadratures from zero about c = x(t_T).
     g.shift = y[0];
     y[2] = y[3] = 0.0;
-    st.reset();  // the FSAL derivative changed with c
+    reset_stepper(st, 0);  // the FSAL derivative changed with c
     advance(st, g, y, t, (c.n_t + c.n_s) * T, dt, r.steps, r.rejected);
     const double tw = c.n_s * T;
     const double m = y[2] / tw, q2 = y[3] / tw, cs = g.shift;
     r.x_mean = cs + m;
     r.x_rms = std::sqrt(std::fmax(0.0, q2 + cs * (2 * m + cs)));
+    r.x_end = y[0];
+    r.v_end = y[1];
     return r;
 }
 
 int main(int argc, char** argv) {
     double rtol = 1e-8, atol = 1e-8;
     int threads = 0;
-    std::string norm = "odeint";
+    std::string norm = "odeint", stepper = "dopri5";
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         auto next = [&]() -> const char* {
@@ -178,9 +203,18 @@ int main(int argc, char** argv) {
         else if (a == "--atol") atol = std::atof(next());
         else if (a == "--threads") threads = std::atoi(next());
         else if (a == "--norm") norm = next();
+        else if (a == "--stepper") stepper = next();
         else { std::fprintf(stderr, "unknown argument %s\n", a.c_str()); return 2; }
     }
     if (norm != "odeint" && norm != "rms2") { std::fprintf(stderr, "--norm odeint|rms2\n"); return 2; }
+    if (stepper != "dopri5" && stepper != "fehlberg78" && stepper != "bulirsch_stoer") {
+        std::fprintf(stderr, "--stepper dopri5|fehlberg78|bulirsch_stoer\n");
+        return 2;
+    }
+    if (stepper == "bulirsch_stoer" && norm != "odeint") {
+        std::fprintf(stderr, "--stepper bulirsch_stoer has Odeint's norm only\n");
+        return 2;
+    }
     if (threads > 0) omp_set_num_threads(threads);
 
     std::vector<Case> cases;
@@ -195,21 +229,31 @@ int main(int argc, char** argv) {
     typedef odeint::controlled_runge_kutta<
         dopri5, Rms2Checker<double, dopri5::algebra_type, dopri5::operations_type>>
         rms2_stepper;
+    typedef odeint::runge_kutta_fehlberg78<state> fehlberg78;
+    typedef Rms2Checker<double, fehlberg78::algebra_type, fehlberg78::operations_type> rms2_78;
+    typedef odeint::controlled_runge_kutta<fehlberg78, rms2_78> rms2_stepper78;
+    const bool rms2 = norm == "rms2";
 
     const double t0 = omp_get_wtime();
 #pragma omp parallel for schedule(dynamic, 1)
     for (long i = 0; i < n; ++i) {
-        if (norm == "odeint")
-            res[i] = run_case(cases[i], odeint::make_controlled(atol, rtol, dopri5()));
-        else
+        if (stepper == "bulirsch_stoer")
+            res[i] = run_case(cases[i], odeint::bulirsch_stoer<state>(atol, rtol));
+        else if (stepper == "fehlberg78" && rms2)
+            res[i] = run_case(cases[i], rms2_stepper78(rms2_78(atol, rtol)));
+        else if (stepper == "fehlberg78")
+            res[i] = run_case(cases[i], odeint::make_controlled(atol, rtol, fehlberg78()));
+        else if (rms2)
             res[i] = run_case(cases[i], rms2_stepper(
                 Rms2Checker<double, dopri5::algebra_type, dopri5::operations_type>(atol, rtol)));
+        else
+            res[i] = run_case(cases[i], odeint::make_controlled(atol, rtol, dopri5()));
     }
     const double secs = omp_get_wtime() - t0;
 
     for (long i = 0; i < n; ++i)
-        std::printf("%ld %.17g %.17g %ld %ld\n", i, res[i].x_mean, res[i].x_rms, res[i].steps,
-                    res[i].rejected);
+        std::printf("%ld %.17g %.17g %ld %ld %.17g %.17g\n", i, res[i].x_mean, res[i].x_rms,
+                    res[i].steps, res[i].rejected, res[i].x_end, res[i].v_end);
     std::fprintf(stderr, "integration_s %.6f threads %d cases %ld\n", secs, omp_get_max_threads(), n);
     return 0;
 }
