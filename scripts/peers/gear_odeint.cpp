@@ -56,6 +56,8 @@
 //     omega xi eta f_p lambda_pa1 phi_p1 lambda_ga1 phi_g1 k_a1 phi_k1 e_0 e_r1 phi_r1 x0 v0 n_T n_S
 // Output (stdout): one line per case, in input order,
 //     index x_mean x_rms steps rejected x_end v_end
+// (nan for a case that failed: step size underflow, or |x| + |x'| beyond
+// gearscan's divergence limit),
 // and on stderr `integration_s <wall seconds of the OpenMP loop>`.
 // Usage: gear_odeint [--rtol R] [--atol A] [--threads N] [--norm odeint|rms2]
 //                    [--stepper dopri5|fehlberg78|bulirsch_stoer]
@@ -142,10 +144,12 @@ static auto reset_stepper(Stepper& st, int) -> decltype(st.reset(), void()) { st
 template <class Stepper>
 static void reset_stepper(Stepper&, long) {}
 
-// Advance from t to t_end exactly, counting steps; dt carries over.
+// Advance from t to t_end exactly, counting steps; dt carries over. False if
+// the case failed: the step size underflowed, or (x, x') left `limit` or is
+// not finite (diverged, as gearscan's divergence limit).
 template <class Stepper>
-static void advance(Stepper& st, Gear& g, state& y, double& t, double t_end, double& dt,
-                    long& steps, long& rejected) {
+static bool advance(Stepper& st, Gear& g, state& y, double& t, double t_end, double& dt,
+                    long& steps, long& rejected, double limit) {
     while (t < t_end) {
         const double rem = t_end - t;
         const bool land = dt * 1.01 >= rem;
@@ -156,15 +160,14 @@ static void advance(Stepper& st, Gear& g, state& y, double& t, double t_end, dou
             t = land ? t_end : tt;
             // A step shortened to land says nothing against the step before it.
             dt = land ? std::fmax(h, dt) : h;
+            if (!(std::fabs(y[0]) + std::fabs(y[1]) <= limit)) return false;
         } else {
             ++rejected;
             dt = h;
-            if (!(dt > 1e-14 * t_end)) {
-                std::fprintf(stderr, "step size underflow at t = %g\n", t);
-                std::exit(3);
-            }
+            if (!(dt > 1e-14 * t_end)) return false;
         }
     }
+    return true;
 }
 
 template <class Stepper>
@@ -174,12 +177,14 @@ static Result run_case(const Case& c, Stepper st) {
     state y{c.x0, c.v0, 0.0, 0.0};
     double t = 0.0, dt = 1e-3;
     Result r{NAN, NAN, 0, 0, NAN, NAN};
-    advance(st, g, y, t, c.n_t * T, dt, r.steps, r.rejected);
+    // gearscan's divergence limit: 1e3 × (1 + |rest state| + |initial state|).
+    const double limit = 1e3 * (1 + 2 * (std::fabs(c.x0) + std::fabs(c.v0)));
+    if (!advance(st, g, y, t, c.n_t * T, dt, r.steps, r.rejected, limit)) return r;
     // Start the record: quadratures from zero about c = x(t_T).
     g.shift = y[0];
     y[2] = y[3] = 0.0;
     reset_stepper(st, 0);  // the FSAL derivative changed with c
-    advance(st, g, y, t, (c.n_t + c.n_s) * T, dt, r.steps, r.rejected);
+    if (!advance(st, g, y, t, (c.n_t + c.n_s) * T, dt, r.steps, r.rejected, limit)) return r;
     const double tw = c.n_s * T;
     const double m = y[2] / tw, q2 = y[3] / tw, cs = g.shift;
     r.x_mean = cs + m;
@@ -254,6 +259,9 @@ int main(int argc, char** argv) {
     for (long i = 0; i < n; ++i)
         std::printf("%ld %.17g %.17g %ld %ld %.17g %.17g\n", i, res[i].x_mean, res[i].x_rms,
                     res[i].steps, res[i].rejected, res[i].x_end, res[i].v_end);
-    std::fprintf(stderr, "integration_s %.6f threads %d cases %ld\n", secs, omp_get_max_threads(), n);
+    long failed = 0;
+    for (const Result& r : res) failed += std::isnan(r.x_rms);
+    std::fprintf(stderr, "integration_s %.6f threads %d cases %ld failed %ld\n", secs, omp_get_max_threads(), n,
+                 failed);
     return 0;
 }
