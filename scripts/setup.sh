@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Everything gearscan's tests, checks and benchmarks need besides Rust:
-# Python packages (DuckDB, pandas, pyarrow, SciPy) and, for the Boost.Odeint
+# Python packages (DuckDB, pandas, pyarrow, SciPy, matplotlib) and, for the Boost.Odeint
 # peer benchmark, Debian's libboost-dev (headers only) and g++ with OpenMP.
 # Idempotent, and silent when everything is already there.
 set -euo pipefail
