@@ -40,7 +40,8 @@ equal error are interpolated in log–log along each tool's Pareto front.
     python3 scripts/work_precision.py --smoke      # < 1 min; exit 1 if gearscan's error or the references are off
     python3 scripts/work_precision.py --exe PATH --csv   # another gearscan binary; raw points to a CSV
 
-Writes docs/work-precision.png (--png), and with --csv the points next to it.
+Writes docs/work-precision.png (--png; --smoke keeps no figure unless given
+--png), and with --csv the points next to it (or to the path given).
 Needs: g++ with OpenMP, libboost-dev (Debian), scipy, pandas, pyarrow,
 matplotlib; a release build of gearscan (cargo build --release).
 """
@@ -230,7 +231,7 @@ def main():
                     help="which reference run the errors are measured against")
     ap.add_argument("--agree", type=float, default=1e-8,
                     help="--smoke: largest error quantile between the two references accepted")
-    ap.add_argument("--png", default=str(ROOT / "docs" / "work-precision.png"))
+    ap.add_argument("--png", help="the figure (default docs/work-precision.png; --smoke: a temporary file, not kept)")
     ap.add_argument("--csv", nargs="?", const="", help="write the points to a CSV (default: next to the PNG)")
     a = ap.parse_args()
     if a.smoke:
@@ -246,6 +247,9 @@ def main():
     if not Path(a.exe).exists():
         sys.exit(f"no gearscan binary at {a.exe} (cargo build --release, or --exe PATH)")
     tmp = Path(tempfile.mkdtemp(prefix="gearscan-wp-"))
+    a.keep_png = a.png is not None or not a.smoke
+    if a.png is None:
+        a.png = str(tmp / "work-precision.png") if a.smoke else str(ROOT / "docs" / "work-precision.png")
     try:
         return bench(a, tmp)
     finally:
@@ -417,11 +421,11 @@ def plot(a, pts, tools, n):
                  f"{a.transient}+{a.record} periods", fontsize=10)
     ax.grid(True, which="major", alpha=0.4)
     ax.grid(True, which="minor", alpha=0.12)
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(fontsize=8, loc="center left")
     fig.tight_layout()
     Path(a.png).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(a.png)
-    print(f"figure: {a.png}")
+    print(f"figure: {a.png}" if getattr(a, "keep_png", True) else "figure: drawn, not kept (--smoke without --png)")
 
 
 if __name__ == "__main__":
