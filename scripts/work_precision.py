@@ -77,7 +77,8 @@ GEARSCAN = [
     ("gearscan Vern7", ["--integrator", "vern7"], "vern7"),
     ("gearscan auto", ["--integrator", "auto"], "auto"),
 ]
-DEFAULT_GS = "gearscan DP5 crossing-aware"
+# gearscan's default: `auto` where the binary has it, else crossing-aware DP5
+DEFAULT_GS = ("gearscan auto", "gearscan DP5 crossing-aware")
 
 
 def tool_list(a, integrators):
@@ -373,18 +374,19 @@ def report(a, pts, tools, n, n_per, n_sub, periodic, in_sub, e_refs):
         m = pts[(pts["tool"] == tool) & np.isclose(pts["rtol"], tol, rtol=1e-9, atol=0)]
         return m.iloc[0] if len(m) else None
 
-    g, bo = one(DEFAULT_GS, 1e-8), one("Boost dopri5", 1e-8)
+    dflt = next((d for d in DEFAULT_GS if d in names), DEFAULT_GS[-1])
+    g, bo = one(dflt, 1e-8), one("Boost dopri5", 1e-8)
     if g is not None and bo is not None:
-        print(f"\nequal tolerance, rtol = atol = 1e-8: Boost dopri5 {bo['wall_s']:.2f} s / {DEFAULT_GS} "
+        print(f"\nequal tolerance, rtol = atol = 1e-8: Boost dopri5 {bo['wall_s']:.2f} s / {dflt} "
               f"{g['wall_s']:.2f} s = {bo['wall_s'] / g['wall_s']:.2f}× (errors {bo['error']:.1e} and {g['error']:.1e})")
 
     status = 0
     if a.smoke:
-        tight = pts[pts["tool"] == DEFAULT_GS].sort_values("rtol")
+        tight = pts[pts["tool"] == dflt].sort_values("rtol")
         if len(tight):
             e = tight.iloc[0]["error"]
             ok = e <= 1e-6
-            print(f"smoke: {DEFAULT_GS} at rtol {tight.iloc[0]['rtol']:.0e}: error {e:.2e} "
+            print(f"smoke: {dflt} at rtol {tight.iloc[0]['rtol']:.0e}: error {e:.2e} "
                   f"({'ok' if ok else 'BEYOND'} 1e-6)")
             status |= not ok
         q = quantile(e_refs, a.quantile)

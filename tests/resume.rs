@@ -184,7 +184,14 @@ fn shards_into_one_directory_give_the_tables_of_one_run() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("different scenario"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    // It names the first setting that differs.
+    assert!(
+        err.contains("different scenario")
+            && err.contains("sweep.omega")
+            && err.contains(" there, "),
+        "{err}"
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }
 

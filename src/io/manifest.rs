@@ -708,6 +708,38 @@ pub fn foreign_entry(dir: &Path) -> Result<Option<PathBuf>> {
     Ok(None)
 }
 
+/// The first place where two scenarios' JSON differ, as (dotted path,
+/// value there, value here), so a refused resume says what changed (a
+/// default, say) and not only that the fingerprints differ.
+fn first_difference(
+    a: &serde_json::Value,
+    b: &serde_json::Value,
+    at: &str,
+) -> Option<(String, String, String)> {
+    use serde_json::Value;
+    let join = |k: &str| {
+        if at.is_empty() {
+            k.to_string()
+        } else {
+            format!("{at}.{k}")
+        }
+    };
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let keys: BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+            keys.into_iter().find_map(|k| match (x.get(k), y.get(k)) {
+                (Some(u), Some(v)) => first_difference(u, v, &join(k)),
+                (u, v) => {
+                    let show = |w: Option<&Value>| w.map_or("absent".into(), |w| w.to_string());
+                    Some((join(k), show(u), show(v)))
+                }
+            })
+        }
+        _ if a == b => None,
+        _ => Some((at.to_string(), a.to_string(), b.to_string())),
+    }
+}
+
 /// Remove the temporaries that dead processes left in scan directory
 /// `dir` and its table folders; returns how many.
 pub fn clean_stale_temporaries(dir: &Path) -> usize {
@@ -779,8 +811,14 @@ impl ScanDir {
                 ));
             };
             if old.fingerprint != info.fingerprint {
+                let differs = first_difference(&old.scenario, &info.scenario, "")
+                    .map(|(at, was, now)| {
+                        crate::error::escape_controls(&format!("; {at} is {was} there, {now} here"))
+                            .into_owned()
+                    })
+                    .unwrap_or_default();
                 return Err(refuse(format!(
-                    "holds a different scenario (`{}`, fingerprint {}; this one is {}); {}",
+                    "holds a different scenario (`{}`, fingerprint {}; this one is {}{differs}); {}",
                     old.name(),
                     old.fingerprint,
                     info.fingerprint,
