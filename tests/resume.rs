@@ -187,9 +187,7 @@ fn shards_into_one_directory_give_the_tables_of_one_run() {
     let err = String::from_utf8_lossy(&o.stderr);
     // It names the first setting that differs.
     assert!(
-        err.contains("different scenario")
-            && err.contains("sweep.omega")
-            && err.contains(" there, "),
+        err.contains("different scenario") && err.contains("chunk_size is 1 there, absent here"),
         "{err}"
     );
     std::fs::remove_dir_all(&d).unwrap();
