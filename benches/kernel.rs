@@ -742,12 +742,14 @@ fn main() {
     {
         println!("   {name:<16} {:>14.1} {:>14.1}", p[0], p[1]);
     }
-    let p1 = peak[..3].iter().map(|p| p[0]).fold(0.0, f64::max);
-    let pn = peak[..3].iter().map(|p| p[1]).fold(0.0, f64::max);
+    // The best vector probe, f64x4 or f64x8: on AVX2 an f64x8 chain is two
+    // ymm registers, so 24 chains spill, and f64x4 can be the faster probe.
+    let p1 = peak[..4].iter().map(|p| p[0]).fold(0.0, f64::max);
+    let pn = peak[..4].iter().map(|p| p[1]).fold(0.0, f64::max);
     println!(
-        "   peak = best f64x8: {p1:.1} GFLOP/s on 1 thread, {pn:.1} on {threads}; \
-         implied clock {:.2} GHz (2 FMA ports x 8 lanes x 2 flops)",
-        p1 / 32.0
+        "   peak = best vector probe: {p1:.1} GFLOP/s on 1 thread, {pn:.1} on {threads}; \
+         {:.2} flops per ns (x 1e9/clock = flops per cycle)",
+        p1
     );
 
     // 2. Counts.
