@@ -13,8 +13,7 @@ use crate::engine::oscillator::Oscillator;
 use crate::engine::record::CaseRecord;
 pub use crate::engine::settings::{Chain, Method, Periods, Settings};
 use crate::engine::state::{WITH_TANGENTS, WITHOUT_TANGENTS};
-use crate::engine::stepper::Batch;
-use crate::engine::tableau::{Dp5, Vern7};
+use crate::engine::stepper::{Batch, with_pair};
 use crate::lanes::{Mask, Real, Wide};
 
 /// Run `chains` on `threads` threads (0: all cores) with the build's lane
@@ -171,10 +170,5 @@ fn bench_n<R: Real, M: Oscillator, const N: usize>(
             (clock() - t0, lanes)
         }};
     }
-    match (a.cross, settings.method) {
-        (true, Method::Vern7 { .. }) => timed!(step_cross, Vern7),
-        (true, _) => timed!(step_cross, Dp5),
-        (false, Method::Vern7 { .. }) => timed!(step, Vern7),
-        (false, _) => timed!(step, Dp5),
-    }
+    with_pair!(a.cross, settings.method, timed)
 }

@@ -137,7 +137,7 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
         set(&mut self.y[N - 1], i, 0.0);
         self.recorder.reset_lane(i, x);
         for e in &mut self.ext {
-            set(&mut e.theta, i, f64::NAN);
+            set(&mut e.dt, i, f64::NAN);
         }
     }
 

@@ -51,15 +51,9 @@ pub(crate) fn quintic<R: Real>(h: R, s: &Jet<R>, e: &Jet<R>) -> [R; 6] {
     ]
 }
 
-/// Lanes where x′ changes sign inside the step, and x at that extremum
-/// (Newton on the interpolant's derivative, started from the secant root).
-#[inline(always)]
-pub fn interior_extremum<R: Real>(h: R, s: &Jet<R>, e: &Jet<R>) -> (R::Mask, R) {
-    let (has, _, x) = extremum_at(h, s, e);
-    (has, x)
-}
-
-/// [`interior_extremum`] with the extremum's place θ ∈ [0, 1] in the step.
+/// Lanes where x′ changes sign inside the step, the extremum's place
+/// θ ∈ [0, 1] in the step and x there (Newton on the interpolant's
+/// derivative, started from the secant root).
 #[inline(always)]
 pub(crate) fn extremum_at<R: Real>(h: R, s: &Jet<R>, e: &Jet<R>) -> (R::Mask, R, R) {
     let zero = R::splat(0.0);
@@ -154,10 +148,10 @@ mod tests {
         };
         // Quintic Hermite error ≤ max|x⁽⁶⁾| (h/2)⁶ / 6!: 3.4e-7 at h = 0.5,
         // 2.2e-11 at h = 0.1.
-        let (has, x) = interior_extremum(0.5, &jet(-0.3), &jet(0.2));
+        let (has, _, x) = extremum_at(0.5, &jet(-0.3), &jet(0.2));
         assert!(has);
         assert!((x - 1.0).abs() < 3.5e-7, "{x}");
-        let (has, x) = interior_extremum(0.1, &jet(-0.06), &jet(0.04));
+        let (has, _, x) = extremum_at(0.1, &jet(-0.06), &jet(0.04));
         assert!(has);
         assert!((x - 1.0).abs() < 3e-11, "{x}");
         let mut r = Recorder::<f64>::default();

@@ -27,8 +27,28 @@ use crate::engine::recorder::{Jet, Recorder};
 use crate::engine::sample::Sampler;
 use crate::engine::settings::{Chain, Method, Settings};
 use crate::engine::state::{has_tangents, rhs};
-use crate::engine::tableau::{Dp5, Pair, Vern7, error_norm, rk4_step};
+use crate::engine::tableau::{Pair, error_norm, rk4_step};
 use crate::lanes::{Mask, Real};
+
+/// Expand `$body!(stepper, Pair)` for the run's stepper (`step_cross` where
+/// `$cross`, else `step`) and the pair of `$method` (Verner 7(6), else
+/// DP5; an RK4 run steps plain and ignores the pair), so that each of the
+/// four compiles with its step inlined.
+macro_rules! with_pair {
+    ($cross:expr, $method:expr, $body:ident) => {
+        match ($cross, $method) {
+            (true, $crate::engine::settings::Method::Vern7 { .. }) => {
+                $body!(step_cross, $crate::engine::tableau::Vern7)
+            }
+            (true, _) => $body!(step_cross, $crate::engine::tableau::Dp5),
+            (false, $crate::engine::settings::Method::Vern7 { .. }) => {
+                $body!(step, $crate::engine::tableau::Vern7)
+            }
+            (false, _) => $body!(step, $crate::engine::tableau::Dp5),
+        }
+    };
+}
+pub(crate) use with_pair;
 
 /// Scalar bookkeeping of one lane: where it is in its chain and case.
 pub(crate) struct Slot<P> {
@@ -119,10 +139,9 @@ pub(crate) struct Inside<R: Real, const N: usize> {
     pub(crate) y: [R; N],
     pub(crate) tau: R,
     pub(crate) mode: R,
-    pub(crate) h: R,
-    /// Fraction of the step at the extreme, on the interpolant; NaN where
-    /// the extreme is a step's end (exact already) or not seen yet.
-    pub(crate) theta: R,
+    /// Time from the step's start to the extreme, on the interpolant; NaN
+    /// where the extreme is a step's end (exact already) or not seen yet.
+    pub(crate) dt: R,
 }
 
 pub(crate) fn set<R: Real>(r: &mut R, i: usize, v: f64) {
@@ -182,8 +201,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
                 y: [z; N],
                 tau: z,
                 mode: z,
-                h: z,
-                theta: R::splat(f64::NAN),
+                dt: R::splat(f64::NAN),
             }; 2],
             slots: (0..R::LANES)
                 .map(|_| Slot {
@@ -223,12 +241,13 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
     /// traced lanes' side samples).
     #[inline(always)]
     pub(crate) fn step_any<const S: bool>(&mut self) {
-        match (self.cross, self.s.method) {
-            (true, Method::Vern7 { .. }) => self.step_cross::<S, Vern7>(),
-            (true, _) => self.step_cross::<S, Dp5>(),
-            (false, Method::Vern7 { .. }) => self.step::<S, Vern7>(),
-            (false, _) => self.step::<S, Dp5>(),
+        let b = self;
+        macro_rules! go {
+            ($step:ident, $pair:ty) => {
+                b.$step::<S, $pair>()
+            };
         }
+        with_pair!(b.cross, b.s.method, go)
     }
 
     /// Step two batches alternately in one loop until both have run out of
@@ -261,12 +280,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
                 }
             };
         }
-        match (a.cross, a.s.method) {
-            (true, Method::Vern7 { .. }) => pair_loop!(step_cross, Vern7),
-            (true, _) => pair_loop!(step_cross, Dp5),
-            (false, Method::Vern7 { .. }) => pair_loop!(step, Vern7),
-            (false, _) => pair_loop!(step, Dp5),
-        }
+        with_pair!(a.cross, a.s.method, pair_loop)
     }
 
     /// One attempted plain step of the pair `P` (or, for an RK4 run, of
@@ -457,23 +471,20 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         jet: Jet<R>,
     ) {
         let moved = self.recorder.step(accept & self.rec, h, &self.jet, &jet);
-        let keep = if P::REFINE { 2 } else { 0 };
-        for (k, inside, end) in [
-            (0, moved.min_inside, moved.min_end),
-            (1, moved.max_inside, moved.max_end),
-        ]
-        .into_iter()
-        .take(keep)
-        {
-            let e = &mut self.ext[k];
-            e.theta = R::select(end, R::splat(f64::NAN), e.theta);
-            if inside.any() {
-                e.theta = R::select(inside, moved.theta, e.theta);
-                e.tau = R::select(inside, self.tau, e.tau);
-                e.h = R::select(inside, h, e.h);
-                e.mode = R::select(inside, self.mode, e.mode);
-                for (s, y) in e.y.iter_mut().zip(&self.y) {
-                    *s = R::select(inside, *y, *s);
+        if P::REFINE {
+            let [lo, hi] = &mut self.ext;
+            for (e, inside, end) in [
+                (lo, moved.min_inside, moved.min_end),
+                (hi, moved.max_inside, moved.max_end),
+            ] {
+                e.dt = R::select(end, R::splat(f64::NAN), e.dt);
+                if inside.any() {
+                    e.dt = R::select(inside, moved.theta * h, e.dt);
+                    e.tau = R::select(inside, self.tau, e.tau);
+                    e.mode = R::select(inside, self.mode, e.mode);
+                    for (s, y) in e.y.iter_mut().zip(&self.y) {
+                        *s = R::select(inside, *y, *s);
+                    }
                 }
             }
         }
@@ -514,14 +525,19 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
     /// two iterations), once per case.
     pub(crate) fn extreme(&self, i: usize, k: usize) -> f64 {
         let interp = [self.recorder.x_min, self.recorder.x_max][k].lane(i);
-        if !self.ext[k].theta.lane(i).is_finite() {
+        if !self.ext[k].dt.lane(i).is_finite() {
             return interp;
         }
-        let x = match self.s.method {
-            Method::Vern7 { .. } if Vern7::REFINE => self.refine::<Vern7>(k).lane(i),
-            Method::Dp54 { .. } if Dp5::REFINE => self.refine::<Dp5>(k).lane(i),
-            _ => return interp,
-        };
+        macro_rules! refined {
+            ($step:ident, $pair:ty) => {
+                if <$pair>::REFINE {
+                    self.refine::<$pair>(k).lane(i)
+                } else {
+                    return interp;
+                }
+            };
+        }
+        let x = with_pair!(self.cross, self.s.method, refined);
         // A refinement far from the interpolant would be a failed Newton
         // (no such case seen); the interpolant is then the better value.
         if x.is_finite() && (x - interp).abs() <= 1e-3 * (1.0 + interp.abs()) {
@@ -544,7 +560,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             }
         };
         let (k1, _) = f(e.tau, &e.y);
-        let mut dt = e.theta * e.h;
+        let mut dt = e.dt;
         let mut x = R::splat(f64::NAN);
         for _ in 0..2 {
             let end = P::step(&mut f, e.tau, dt, e.tau + dt, &e.y, &k1);
