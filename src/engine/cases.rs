@@ -228,6 +228,10 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
         set(&mut self.mode, i, mode_of(x));
         self.retake = R::mask_with(self.retake, i, false);
         self.switched = R::mask_with(self.switched, i, false);
+        set(&mut self.pending, i, f64::NAN);
+        for r in &mut self.recall {
+            set(r, i, f64::NAN);
+        }
         self.active = R::mask_with(self.active, i, true);
         self.rec = R::mask_with(self.rec, i, false);
         self.rejected = R::mask_with(self.rejected, i, false);

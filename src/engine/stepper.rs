@@ -122,6 +122,12 @@ pub(crate) struct Batch<'a, R: Real, M: Oscillator, const N: usize> {
     pub(crate) cross_to: R,
     /// The step size after the landing: the dropped trial step's suggestion.
     pub(crate) h_after: R,
+    /// Per lane, the step size that worked at each recurring place of its
+    /// orbit: after entering contact mode −1, 0, +1 and after the strobe
+    /// landing (slots 0–3); NaN where not seen in this case. See [`Self::recall`].
+    pub(crate) recall: [R; 4],
+    /// The slot whose step is still to be learnt (NaN: none).
+    pub(crate) pending: R,
     /// Overshoot beyond an edge still counted as inside (see [`crate::engine::crossing`]).
     pub(crate) band: R,
     /// τ of each traced lane's next side sample (+∞: none in this half).
@@ -190,6 +196,8 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             switched: R::none(),
             cross_to: z,
             h_after: z,
+            recall: [R::splat(f64::NAN); 4],
+            pending: R::splat(f64::NAN),
             band: match s.method.tolerances() {
                 // Far below the error a crossing makes (see crossing.rs) and
                 // above the landing's miss, which is of the order of the tolerance.
@@ -325,7 +333,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let zero = R::splat(0.0);
         if tol.is_some() {
             let landed = accept & tr.land;
-            let (hn, _) = next_size(
+            let (hn, suggested) = next_size(
                 &tr,
                 h_try,
                 errn,
@@ -334,6 +342,13 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
                 self.h_max,
                 P::EXPONENT,
             );
+            let full = accept & !tr.land;
+            let hn = if P::RECALL {
+                let strobe = landed & self.tau_end.le(R::splat(0.0));
+                self.recall(strobe, R::splat(3.0), full, suggested, hn)
+            } else {
+                hn
+            };
             self.h = R::select(self.active, hn, self.h);
             self.rejected = self.active & !accept;
         }
@@ -400,6 +415,15 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let hn = R::select(edge, self.h_after, hn);
         let hn = R::select(now, h_try, hn);
         let hn = R::select(later, theta * h, hn);
+        let hn = if P::RECALL {
+            let strobe = landed & self.tau_end.le(zero);
+            let into = R::select(edge, self.cross_to, exit.to) + one;
+            let slot = R::select(strobe, R::splat(3.0), into);
+            let full = accept & !land & !self.retake;
+            self.recall(edge | now | strobe, slot, full, suggested, hn)
+        } else {
+            hn
+        };
         self.h_after = R::select(later, suggested, self.h_after);
         self.h = R::select(self.active, hn, self.h);
         self.rejected = self.active & !ok;
@@ -427,6 +451,43 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         if (bad | landed).any() {
             self.events(landed, bad);
         }
+    }
+
+    /// The next step size where a lane arrives (`arrived`) at a recurring
+    /// place of its orbit (`slot`: a contact mode entered, or the strobe):
+    /// the step the controller suggested after the first full step (`full`:
+    /// accepted, neither a landing nor a retake) the last time it arrived
+    /// there, instead of `hn`. Learns that step on the lanes' first full
+    /// step after arriving, from `suggested`.
+    ///
+    /// The controller's own suggestion there comes from a step unlike the
+    /// next one: the trial dropped for the crossing, made across the edge,
+    /// or the landing step, shortened to land. Verner's error estimate is
+    /// steep in h, and in the default scan 49 % of the steps after a
+    /// crossing were rejected, 19 % after the strobe (71 % with Lyapunov
+    /// off). On a periodic orbit the place recurs every period, so the step
+    /// that worked there last period is the better guess: 4.5 % and 11 %.
+    #[inline(always)]
+    fn recall(&mut self, arrived: R::Mask, slot: R, full: R::Mask, suggested: R, hn: R) -> R {
+        let learn = full & self.pending.finite();
+        if learn.any() {
+            for (k, r) in self.recall.iter_mut().enumerate() {
+                let here = learn
+                    & self.pending.le(R::splat(k as f64))
+                    & self.pending.ge(R::splat(k as f64));
+                *r = R::select(here, suggested, *r);
+            }
+        }
+        let nan = R::splat(f64::NAN);
+        self.pending = R::select(arrived, slot, R::select(full, nan, self.pending));
+        let mut guess = nan;
+        if arrived.any() {
+            for (k, r) in self.recall.iter().enumerate() {
+                let here = slot.le(R::splat(k as f64)) & slot.ge(R::splat(k as f64));
+                guess = R::select(here, *r, guess);
+            }
+        }
+        R::select(arrived & guess.finite(), guess, hn)
     }
 
     /// The traced lanes' samples inside the step about to be committed in

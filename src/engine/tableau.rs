@@ -373,6 +373,12 @@ pub trait Pair {
     /// extremes of x on side steps, the tangents at a crossing for its
     /// interpolated time. For DP5 the interpolant is at its order.
     const REFINE: bool;
+    /// The first step after a crossing or the strobe landing is the one that
+    /// worked there last period (`Batch::recall` in
+    /// [`crate::engine::stepper`]). Off for DP5, whose results stay as in
+    /// earlier releases bit for bit (it would save DP5 4 % of its
+    /// evaluations at rtol 1e-8).
+    const RECALL: bool;
     /// One step, as [`dp5_step`].
     fn step<R: Real, A, const N: usize>(
         f: &mut impl FnMut(R, &[R; N]) -> ([R; N], A),
@@ -393,6 +399,7 @@ impl Pair for Dp5 {
     const EVALS: u64 = DP5_STAGES;
     const EXPONENT: f64 = -0.2;
     const REFINE: bool = false;
+    const RECALL: bool = false;
     #[inline(always)]
     fn step<R: Real, A, const N: usize>(
         f: &mut impl FnMut(R, &[R; N]) -> ([R; N], A),
@@ -410,6 +417,7 @@ impl Pair for Vern7 {
     const EVALS: u64 = VERN7_STAGES;
     const EXPONENT: f64 = -1.0 / 7.0;
     const REFINE: bool = true;
+    const RECALL: bool = true;
     #[inline(always)]
     fn step<R: Real, A, const N: usize>(
         f: &mut impl FnMut(R, &[R; N]) -> ([R; N], A),
