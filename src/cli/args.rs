@@ -81,7 +81,7 @@ fn threads(text: &str) -> std::result::Result<usize, String> {
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum Integrator {
-    /// The adaptive pair for the tolerance: Verner 7(6) from rtol 1e-5 down,
+    /// The adaptive pair for the tolerance: Verner 7(6) from rtol 1e-4 down,
     /// Dormand–Prince 5(4) above (--rtol, --atol).
     Auto,
     /// Adaptive Dormand–Prince 5(4) (--rtol, --atol).

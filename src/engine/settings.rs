@@ -27,10 +27,11 @@ impl Method {
 
     /// The adaptive pair that `auto` picks for these tolerances.
     ///
-    /// Verner 7(6) from rtol 1e-5 down, where its larger steps outweigh its
-    /// 10 evaluations per step against DP5's 6 even at equal tolerance (at
-    /// equal error it is ahead from 1e-4 on: docs/PERFORMANCE.md, the
-    /// work–precision benchmark); DP5 above.
+    /// Verner 7(6) from rtol 1e-4 down, where its larger steps outweigh its
+    /// 10 evaluations per step against DP5's 6 even at equal tolerance: on
+    /// the work–precision benchmark (docs/PERFORMANCE.md) it is as fast as
+    /// DP5 or faster at the same rtol there, with 20–80× smaller errors.
+    /// DP5 above, where it is up to 8 % faster and as accurate as asked.
     pub fn auto(rtol: f64, atol: f64) -> Method {
         if rtol <= AUTO_VERN7_BELOW {
             Method::Vern7 { rtol, atol }
@@ -59,7 +60,7 @@ impl Method {
 }
 
 /// [`Method::auto`] picks Verner 7(6) at and below this rtol.
-pub const AUTO_VERN7_BELOW: f64 = 1e-5;
+pub const AUTO_VERN7_BELOW: f64 = 1e-4;
 
 /// A number of forcing periods, fixed or by MODEL.md's reference rule.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

@@ -440,11 +440,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         if fresh.any() {
             let new = self.refresh(fresh);
             if P::REFINE && has_tangents(N) {
-                let fixed = self.correct_tangents(edge & !bad, &end.aux, &new, h);
-                if fixed.any() {
-                    // The tangents' derivatives, for the corrected tangents.
-                    self.refresh(fixed);
-                }
+                self.correct_tangents(edge & !bad, &end.aux, &new, h);
             }
         }
         let landed = accept & land & !bad;
@@ -666,8 +662,9 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
     /// velocity is short by Δ·δt·δy. Verner's steps are long enough for that
     /// to show in the Lyapunov exponents; it is added here (`old`: the
     /// evaluation in the mode left, `new`: in the mode entered, both at the
-    /// lane's point). Returns the lanes corrected.
-    fn correct_tangents(&mut self, on: R::Mask, old: &Eval<R>, new: &Eval<R>, h: R) -> R::Mask {
+    /// lane's point). The tangents' derivatives follow from `new` as
+    /// [`rhs`] computes them, so no evaluation is needed for them.
+    fn correct_tangents(&mut self, on: R::Mask, old: &Eval<R>, new: &Eval<R>, h: R) {
         let one = R::splat(1.0);
         let edge = R::select(old.x.gt(R::splat(0.0)), one, -one);
         let dt = (old.x - edge) / old.xd;
@@ -676,9 +673,12 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         if on.any() {
             let dk = (new.dacc_dy - old.dacc_dy) * dt;
             for j in [2, 4] {
-                self.y[j + 1] = R::select(on, dk.mul_add(self.y[j], self.y[j + 1]), self.y[j + 1]);
+                let (p, q) = (self.y[j], dk.mul_add(self.y[j], self.y[j + 1]));
+                self.y[j + 1] = R::select(on, q, self.y[j + 1]);
+                self.k1[j] = R::select(on, q, self.k1[j]);
+                let dq = new.dacc_dy.mul_add(p, new.dacc_dv * q);
+                self.k1[j + 1] = R::select(on, dq, self.k1[j + 1]);
             }
         }
-        on
     }
 }
