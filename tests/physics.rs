@@ -350,6 +350,34 @@ fn vern7_matches_a_tight_dp5_run_on_impacting_cases() {
     }
 }
 
+/// Verner's first step after a crossing and after the strobe landing is the
+/// one that worked there last period (`Batch::recall`). On periodic
+/// impacting orbits, where both recur every period, few of its trial steps
+/// are rejected: 0.07–6.4 % here. With the memory off, the step after a
+/// crossing was rejected about half the time: 5.3 % at ω = 0.6, 13 % at 0.78.
+#[test]
+fn vern7_rarely_rejects_on_periodic_impacting_orbits() {
+    for omega in [0.6, 0.78, 0.8, 0.9] {
+        let p = params("paper", &[("omega", omega)]);
+        let s = Settings {
+            method: vern7(1e-8),
+            ..settings(100, 100)
+        };
+        let r = run_rel::<Wide>(&s, &[single(0, p, None)], 1).remove(0);
+        assert!(
+            r.period > 0 && r.impacts_per_period > 0.0 && r.retaken > 0,
+            "ω = {omega}: {r:?}"
+        );
+        let share = r.rejected as f64 / (r.steps + r.rejected) as f64;
+        assert!(
+            share < 0.08,
+            "ω = {omega}: {} of {} trial steps rejected",
+            r.rejected,
+            r.steps + r.rejected
+        );
+    }
+}
+
 #[test]
 fn a_case_in_the_unstable_band_is_reported_diverged() {
     // ω = 1.9 lies in the parametrically unstable band [1.77, 2.20] of the
