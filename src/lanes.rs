@@ -232,6 +232,81 @@ pub fn sin_any<R: Real>(x: R) -> R {
     (p * r2).mul_add(r, r)
 }
 
+/// `wide`'s `sin_cos` (Agner Fog's polynomials on Cephes' constants) with
+/// the quadrant kept in floating point. `wide` converts the quadrant to an
+/// integer vector, which without AVX-512DQ is four scalar conversions per
+/// call: one sin_cos per right-hand-side evaluation made that 5 % of a scan.
+/// Every finite argument below 2⁵³ in size gets `wide`'s result bit for bit
+/// (`tests::sin_cos_is_wides_bit_for_bit`).
+macro_rules! wide_sin_cos {
+    ($t:ident, $x:expr) => {{
+        use wide::$t as W;
+        const SIN: [f64; 6] = [
+            -1.66666666666666307295E-1,
+            8.33333333332211858878E-3,
+            -1.98412698295895385996E-4,
+            2.75573136213857245213E-6,
+            -2.50507477628578072866E-8,
+            1.58962301576546568060E-10,
+        ];
+        const COS: [f64; 6] = [
+            4.16666666666665929218E-2,
+            -1.38888888888730564116E-3,
+            2.48015872888517045348E-5,
+            -2.75573141792967388112E-7,
+            2.08757008419747316778E-9,
+            -1.13585365213876817300E-11,
+        ];
+        // π/2 in three parts (Cody–Waite).
+        const DP: [f64; 3] = [
+            7.853981554508209228515625E-1 * 2.,
+            7.94662735614792836714E-9 * 2.,
+            3.06161699786838294307E-17 * 2.,
+        ];
+        // c0 + c1 z + … + c5 z⁵, in `wide`'s order of operations.
+        let poly = |z: W, c: [f64; 6]| {
+            let k = W::splat;
+            let z2 = z * z;
+            let z4 = z2 * z2;
+            k(c[3]).mul_add(z, k(c[2])).mul_add(
+                z2,
+                k(c[5])
+                    .mul_add(z, k(c[4]))
+                    .mul_add(z4, k(c[1]).mul_add(z, k(c[0]))),
+            )
+        };
+        let v: W = $x;
+        let xa = v.abs();
+        let y = (xa * W::splat(2.0 / std::f64::consts::PI)).round_ties_even();
+        let x = y.mul_neg_add(
+            W::splat(DP[2]),
+            y.mul_neg_add(W::splat(DP[1]), y.mul_neg_add(W::splat(DP[0]), xa)),
+        );
+        let x2 = x * x;
+        let s = (x * x2).mul_add(poly(x2, SIN), x);
+        let c = (x2 * x2).mul_add(poly(x2, COS), x2.mul_neg_add(W::splat(0.5), W::splat(1.0)));
+        // The quadrant y mod 4, exact while y < 2⁵³.
+        let q = y - W::splat(4.0) * (y * W::splat(0.25)).floor();
+        let overflow = y.simd_gt(W::splat(36028797018963968.0)) & xa.is_finite();
+        let s = overflow.select(W::splat(0.0), s);
+        let c = overflow.select(W::splat(1.0), c);
+        let (q1, q2, q3) = (
+            q.simd_eq(W::splat(1.0)),
+            q.simd_eq(W::splat(2.0)),
+            q.simd_eq(W::splat(3.0)),
+        );
+        let swap = q1 | q3;
+        let sign = W::splat(-0.0);
+        let sin = swap.select(c, s) ^ (((q2 | q3) & sign) ^ (v & sign));
+        let cos = swap.select(s, c) ^ ((q1 | q2) & sign);
+        let finite = v.is_finite();
+        (
+            finite.select(sin, W::splat(f64::NAN)),
+            finite.select(cos, W::splat(f64::NAN)),
+        )
+    }};
+}
+
 macro_rules! wide_real {
     ($t:ident, $n:expr) => {
         impl Mask for wide::$t {
@@ -297,7 +372,7 @@ macro_rules! wide_real {
             }
             #[inline(always)]
             fn sin_cos(self) -> (Self, Self) {
-                wide::$t::sin_cos(self)
+                wide_sin_cos!($t, self)
             }
             #[inline(always)]
             fn gt(self, o: Self) -> Self {
@@ -383,6 +458,58 @@ mod tests {
         assert!(!R::none().any());
         let bad = R::splat(1.0).with_lane(0, f64::NAN);
         assert_eq!((!bad.finite()).bits(), 1);
+    }
+
+    /// Arguments of every quadrant and sign, tiny to huge, and the special values.
+    fn sin_cos_args() -> Vec<f64> {
+        let mut v = vec![
+            0.0,
+            -0.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            1e-300,
+            1e300,
+        ];
+        let mut x = 1e-9_f64;
+        while x < 1e16 {
+            for k in 0..8 {
+                let a = x * (1.0 + 0.37 * k as f64);
+                v.extend([a, -a]);
+            }
+            x *= 1.7;
+        }
+        for k in -400..=400 {
+            // Multiples of π/4 and their neighbours: the quadrant boundaries.
+            let a = k as f64 * std::f64::consts::FRAC_PI_4;
+            v.extend([a, a.next_up(), a.next_down()]);
+        }
+        v
+    }
+
+    #[test]
+    fn sin_cos_is_wides_bit_for_bit() {
+        let args = sin_cos_args();
+        for w in args.chunks(8) {
+            let w8 = Wide8::from_fn(|i| w[i % w.len()]);
+            let w4 = Wide4::from_fn(|i| w[i % w.len()]);
+            let (ours, theirs) = (Real::sin_cos(w8), wide::f64x8::sin_cos(w8));
+            let (ours4, theirs4) = (Real::sin_cos(w4), wide::f64x4::sin_cos(w4));
+            for i in 0..8 {
+                let x = w8.lane(i);
+                if x.abs() >= 2f64.powi(53) {
+                    continue;
+                }
+                let b = |r: Wide8| r.lane(i).to_bits();
+                assert_eq!(b(ours.0), b(theirs.0), "sin {x:e}");
+                assert_eq!(b(ours.1), b(theirs.1), "cos {x:e}");
+                if i < 4 {
+                    let b4 = |r: Wide4| r.lane(i).to_bits();
+                    assert_eq!(b4(ours4.0), b4(theirs4.0), "sin {x:e}");
+                    assert_eq!(b4(ours4.1), b4(theirs4.1), "cos {x:e}");
+                }
+            }
+        }
     }
 
     #[test]
