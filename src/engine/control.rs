@@ -10,7 +10,7 @@
 //! one tried. Otherwise the next step follows [`next_step`] (no growth right
 //! after a rejection), clamped to the stepper's largest step.
 
-use crate::engine::tableau::next_step;
+use crate::engine::tableau::{Pair, next_step};
 use crate::lanes::Real;
 
 /// The step to try in every lane.
@@ -48,18 +48,17 @@ pub fn accepted<R: Real>(errn: R, active: R::Mask) -> R::Mask {
 /// with error norm `errn`, `landed` the lanes that accepted a landing and
 /// `rejected_before` those whose previous step was rejected. Returns
 /// (next step, the error's own suggestion): both at most `h_max`.
-/// `exponent` is the pair's ([`crate::engine::tableau::Pair::EXPONENT`]).
+/// The step size grows by the pair's factor ([`Pair::growth`]).
 #[inline(always)]
-pub fn next_size<R: Real>(
+pub fn next_size<R: Real, P: Pair>(
     trial: &Trial<R>,
     h_try: R,
     errn: R,
     rejected_before: R::Mask,
     landed: R::Mask,
     h_max: R,
-    exponent: f64,
 ) -> (R, R) {
-    let suggested = next_step(trial.h, errn, rejected_before, exponent).min(h_max);
+    let suggested = next_step::<R, P>(trial.h, errn, rejected_before).min(h_max);
     let hn = R::select(landed, suggested.max(h_try), suggested).min(h_max);
     (hn, suggested)
 }

@@ -38,7 +38,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::engine::control::{accepted, next_size, trial};
 use crate::engine::record::Status;
-use crate::engine::tableau::{Dp5, Pair, dp5_step, error_norm};
+use crate::engine::tableau::{Dp5, dp5_step, error_norm};
 use crate::lanes::{Mask, Real};
 
 /// A first-order system of `N` equations with per-lane parameters.
@@ -415,15 +415,7 @@ impl<'a, R: Real, F: Flow<N>, const N: usize> Adaptive<'a, R, F, N> {
         self.t = R::select(accept, t_end, self.t);
         // No largest step: the span bounds it.
         let inf = R::splat(f64::INFINITY);
-        let (hn, _) = next_size(
-            &tr,
-            self.h,
-            errn,
-            self.rejected,
-            accept & land,
-            inf,
-            Dp5::EXPONENT,
-        );
+        let (hn, _) = next_size::<R, Dp5>(&tr, self.h, errn, self.rejected, accept & land, inf);
         self.h = R::select(self.active, hn, self.h);
         self.rejected = self.active & !accept;
         let (one, zero) = (R::splat(1.0), R::splat(0.0));

@@ -333,15 +333,8 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let zero = R::splat(0.0);
         if tol.is_some() {
             let landed = accept & tr.land;
-            let (hn, suggested) = next_size(
-                &tr,
-                h_try,
-                errn,
-                self.rejected,
-                landed,
-                self.h_max,
-                P::EXPONENT,
-            );
+            let (hn, suggested) =
+                next_size::<R, P>(&tr, h_try, errn, self.rejected, landed, self.h_max);
             let full = accept & !tr.land;
             let hn = if P::RECALL {
                 let strobe = landed & self.tau_end.le(R::splat(0.0));
@@ -395,15 +388,8 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let zero = R::splat(0.0);
         let land = tr.land;
         let landed = accept & land;
-        let (hn, suggested) = next_size(
-            &tr,
-            h_try,
-            errn,
-            self.rejected,
-            landed,
-            self.h_max,
-            P::EXPONENT,
-        );
+        let (hn, suggested) =
+            next_size::<R, P>(&tr, h_try, errn, self.rejected, landed, self.h_max);
         let edge = accept & self.retake;
         // Switching back at the same point would never end (x′ = 0 on the
         // edge): take half the step in the mode instead, then switch.

@@ -366,8 +366,10 @@ pub fn vern7_step<R: Real, A, const N: usize>(
 pub trait Pair {
     /// Right-hand-side evaluations per attempted step.
     const EVALS: u64;
-    /// −1/(q + 1), q the order of the lower solution: the controller's exponent.
-    const EXPONENT: f64;
+    /// The controller's factor err^(−1/k) for an error norm `err` > 0,
+    /// before the safety factor and the clamps of [`next_step`]: DP5's
+    /// k = 5 by `ln` and `exp`, Verner's k = 8 by three square roots.
+    fn growth<R: Real>(err: R) -> R;
     /// The pair's order is above the quintic Hermite interpolant's (fifth),
     /// so what is located on it is refined ([`crate::engine::stepper`]): the
     /// extremes of x on side steps, the tangents at a crossing for its
@@ -397,9 +399,12 @@ pub struct Vern7;
 
 impl Pair for Dp5 {
     const EVALS: u64 = DP5_STAGES;
-    const EXPONENT: f64 = -0.2;
     const REFINE: bool = false;
     const RECALL: bool = false;
+    #[inline(always)]
+    fn growth<R: Real>(err: R) -> R {
+        (R::splat(-0.2) * err.ln()).exp()
+    }
     #[inline(always)]
     fn step<R: Real, A, const N: usize>(
         f: &mut impl FnMut(R, &[R; N]) -> ([R; N], A),
@@ -415,9 +420,17 @@ impl Pair for Dp5 {
 
 impl Pair for Vern7 {
     const EVALS: u64 = VERN7_STAGES;
-    const EXPONENT: f64 = -1.0 / 7.0;
     const REFINE: bool = true;
     const RECALL: bool = true;
+    /// err^(−1/8) rather than the estimate's own err^(−1/7): three square
+    /// roots and a division instead of `ln` and `exp` on the step's
+    /// dependency chain (5 % fewer instructions on a Verner grid), and the
+    /// slightly damped response rejects 14 % fewer steps for 0.4 % more
+    /// accepted ones (docs/PERFORMANCE.md, section 11).
+    #[inline(always)]
+    fn growth<R: Real>(err: R) -> R {
+        R::splat(1.0) / err.sqrt().sqrt().sqrt()
+    }
     #[inline(always)]
     fn step<R: Real, A, const N: usize>(
         f: &mut impl FnMut(R, &[R; N]) -> ([R; N], A),
@@ -450,13 +463,13 @@ pub fn error_norm<R: Real, const N: usize>(
     (s * R::splat(1.0 / m as f64)).sqrt()
 }
 
-/// The next step size from an error norm and the pair's exponent
-/// ([`Pair::EXPONENT`]): grows at most 10×, shrinks at most 5×, never grows
+/// The next step size from an error norm and the pair's growth factor
+/// ([`Pair::growth`]): grows at most 10×, shrinks at most 5×, never grows
 /// right after a rejection.
 #[inline(always)]
-pub fn next_step<R: Real>(h: R, err: R, rejected_before: R::Mask, exponent: f64) -> R {
-    // err^exponent; the floor keeps ln finite when the error vanishes.
-    let fac = R::splat(0.9) * (R::splat(exponent) * err.max(R::splat(1e-30)).ln()).exp();
+pub fn next_step<R: Real, P: Pair>(h: R, err: R, rejected_before: R::Mask) -> R {
+    // The floor keeps the factor finite when the error vanishes.
+    let fac = R::splat(0.9) * P::growth(err.max(R::splat(1e-30)));
     let hi = R::select(rejected_before, R::splat(1.0), R::splat(10.0));
     h * fac.min(hi).max(R::splat(0.2))
 }
