@@ -186,17 +186,18 @@ fn tick(op: Op, n: u64) {
     TALLY[op as usize].fetch_add(n, Relaxed);
 }
 
-/// Operations inside one call of `wide`'s `f64x4`/`f64x8` `sin_cos` (1.7.1,
-/// Agner Fog's VCL algorithm), counted from its source on the path without
-/// overflow, as `[add, mul, fma, div, sqrt, other]`: `|x|·2/π` (1 mul),
-/// rounding and conversion to an integer quadrant (2 other), Cody–Waite
+/// Operations inside one call of the vector `sin_cos` (`lanes.rs`: `wide`
+/// 1.7.1's, Agner Fog's VCL algorithm, with the quadrant kept in floating
+/// point), counted from its source on the path without overflow, as
+/// `[add, mul, fma, div, sqrt, other]`: `|x|·2/π` (1 mul), rounding (1
+/// other), the quadrant y mod 4 (2 mul, 1 add, a floor), Cody–Waite
 /// reduction in three FMAs, `x²` (1 mul), two degree-5 polynomials in `x²`
 /// by Estrin's scheme sharing `x⁴`, `x⁸` (2 mul, 10 FMA), the final
-/// `x + x³·p(x²)` and `1 − x²/2 + x⁴·q(x²)` (1 mul, 3 FMA): 5 mul + 16 FMA =
-/// 37 flops; quadrant swap, sign fixes, overflow and NaN handling ≈ 22 other
-/// (integer and/cmp/shift/xor, selects). The `f64` path calls libm's `sin` and
-/// `cos` instead; it is charged the same nominal count.
-const SIN_COS_OPS: [u64; 6] = [0, 5, 16, 0, 0, 22];
+/// `x + x³·p(x²)` and `1 − x²/2 + x⁴·q(x²)` (1 mul, 3 FMA): 1 add + 7 mul +
+/// 16 FMA = 40 flops; quadrant swap, sign fixes, overflow and NaN handling
+/// ≈ 22 other (compares, and/or/xor, selects). The `f64` path calls libm's
+/// `sin` and `cos` instead; it is charged the same nominal count.
+const SIN_COS_OPS: [u64; 6] = [1, 7, 16, 0, 0, 22];
 /// Operations inside `wide`'s `ln` on the path without special values:
 /// exponent/mantissa split, a degree-5/degree-5 rational approximation by
 /// Estrin's scheme with one division, and the `ln 2` recombination:

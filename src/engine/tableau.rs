@@ -424,9 +424,10 @@ impl Pair for Vern7 {
     const RECALL: bool = true;
     /// err^(−1/8) rather than the estimate's own err^(−1/7): three square
     /// roots and a division instead of `ln` and `exp` on the step's
-    /// dependency chain (5 % fewer instructions on a Verner grid), and the
-    /// slightly damped response rejects 14 % fewer steps for 0.4 % more
-    /// accepted ones (docs/PERFORMANCE.md, section 11).
+    /// dependency chain, and the slightly damped response rejects fewer
+    /// steps (on the work–precision grid at rtol 1e-5: 17 % fewer
+    /// rejections, 0.6 % more accepted steps, 9 % less time;
+    /// docs/PERFORMANCE.md, section 11).
     #[inline(always)]
     fn growth<R: Real>(err: R) -> R {
         R::splat(1.0) / err.sqrt().sqrt().sqrt()
