@@ -34,7 +34,9 @@ their agreement is printed and one of them (--reference) is the reference.
 The error of a run is a quantile (--quantile, 0.95) over the periodic cases
 (period found by the reference gearscan run, dividing the record; not
 chaotic) of max(relative x_rms error, |Δ(x, x′)| / |(x, x′)_ref|). Times at
-equal error are interpolated in log–log along each tool's Pareto front.
+equal error are interpolated in log–log along each tool's Pareto front; a
+level between the fastest run's error and the largest error of the tool's
+runs takes the fastest run's time (it reaches a smaller error already).
 
     python3 scripts/work_precision.py              # the full diagram and tables (~12 min on 2 idle cores)
     python3 scripts/work_precision.py --smoke      # < 1 min; exit 1 if gearscan's error or the references are off
@@ -195,8 +197,15 @@ def pareto(points):
     return front
 
 
-def time_at(front, level):
-    """Wall time at error `level` interpolated in log–log along a Pareto front; NaN outside it."""
+def time_at(front, level, worst=math.nan):
+    """Wall time at error `level` interpolated in log–log along a Pareto front; NaN outside it.
+
+    A level between the fastest run's error and `worst` (the largest error of
+    any of the tool's runs) takes the fastest run's time: that run already
+    reaches a smaller error, and the slower runs with errors above it are off
+    the front. It is an upper bound on the tool's time at that level."""
+    if front and front[0][0] < level <= worst:
+        return front[0][1]
     for (e0, t0), (e1, t1) in zip(front, front[1:]):
         if e1 <= level <= e0:
             if e0 == e1:
@@ -354,11 +363,12 @@ def report(a, pts, tools, n, n_per, n_sub, periodic, in_sub, e_refs):
     peers = [nm for nm in names if not nm.startswith("gearscan")]
     fronts = {nm: pareto(list(zip(g["error"], g["wall_s"]))) for nm, g in pts.groupby("tool")}
     levels = [10.0 ** -k for k in range(4, 10)]
-    at = {nm: [time_at(fronts.get(nm, []), lv) for lv in levels] for nm in names}
+    worst = {nm: float(g["error"].max()) for nm, g in pts.groupby("tool")}
+    at = {nm: [time_at(fronts.get(nm, []), lv, worst.get(nm, math.nan)) for lv in levels] for nm in names}
 
     print(f"\nwall s at equal error (q{a.quantile * 100:g} over the periodic cases; SciPy's extrapolated from "
           f"{int((periodic & in_sub).sum())} periodic of its {n_sub} cases to {n}), interpolated along each tool's "
-          "Pareto front; '-' outside its range")
+          "Pareto front (a level above the fastest run's error: that run's time); '-' outside the tool's errors")
     w = max(len(nm) for nm in names)
     print(f"{'tool':{w}s} " + " ".join(f"{lv:>9.0e}" for lv in levels))
     for nm in names:
