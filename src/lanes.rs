@@ -17,6 +17,8 @@ use std::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Sub
 pub trait Mask: Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
     /// True when at least one lane is set.
     fn any(self) -> bool;
+    /// True when every lane is set.
+    fn all(self) -> bool;
     /// Bit `i` set when lane `i` is set.
     fn bits(self) -> u32;
 }
@@ -63,6 +65,8 @@ pub trait Real:
     fn ge(self, o: Self) -> Self::Mask;
     fn lt(self, o: Self) -> Self::Mask;
     fn le(self, o: Self) -> Self::Mask;
+    /// Lanes equal to `o`'s (false where either is NaN).
+    fn same(self, o: Self) -> Self::Mask;
     /// Finite (neither infinite nor NaN) lanes.
     fn finite(self) -> Self::Mask;
     /// Per lane: `m ? a : b`.
@@ -81,6 +85,10 @@ pub trait Real:
 impl Mask for bool {
     #[inline(always)]
     fn any(self) -> bool {
+        self
+    }
+    #[inline(always)]
+    fn all(self) -> bool {
         self
     }
     #[inline(always)]
@@ -165,6 +173,10 @@ impl Real for f64 {
         self <= o
     }
     #[inline(always)]
+    fn same(self, o: Self) -> bool {
+        self == o
+    }
+    #[inline(always)]
     fn finite(self) -> bool {
         self.is_finite()
     }
@@ -241,6 +253,8 @@ pub fn sin_any<R: Real>(x: R) -> R {
 macro_rules! wide_sin_cos {
     ($t:ident, $x:expr) => {{
         use wide::$t as W;
+        // Cephes' constants as published (and as `wide` writes them).
+        #[allow(clippy::excessive_precision)]
         const SIN: [f64; 6] = [
             -1.66666666666666307295E-1,
             8.33333333332211858878E-3,
@@ -249,6 +263,7 @@ macro_rules! wide_sin_cos {
             -2.50507477628578072866E-8,
             1.58962301576546568060E-10,
         ];
+        #[allow(clippy::excessive_precision)]
         const COS: [f64; 6] = [
             4.16666666666665929218E-2,
             -1.38888888888730564116E-3,
@@ -258,6 +273,7 @@ macro_rules! wide_sin_cos {
             -1.13585365213876817300E-11,
         ];
         // π/2 in three parts (Cody–Waite).
+        #[allow(clippy::excessive_precision)]
         const DP: [f64; 3] = [
             7.853981554508209228515625E-1 * 2.,
             7.94662735614792836714E-9 * 2.,
@@ -313,6 +329,10 @@ macro_rules! wide_real {
             #[inline(always)]
             fn any(self) -> bool {
                 wide::$t::any(self)
+            }
+            #[inline(always)]
+            fn all(self) -> bool {
+                wide::$t::all(self)
             }
             #[inline(always)]
             fn bits(self) -> u32 {
@@ -389,6 +409,10 @@ macro_rules! wide_real {
             #[inline(always)]
             fn le(self, o: Self) -> Self {
                 self.simd_le(o)
+            }
+            #[inline(always)]
+            fn same(self, o: Self) -> Self {
+                self.simd_eq(o)
             }
             #[inline(always)]
             fn finite(self) -> Self {
