@@ -288,6 +288,9 @@ impl<M: Mask> Mask for CountMask<M> {
     fn any(self) -> bool {
         self.0.any()
     }
+    fn all(self) -> bool {
+        self.0.all()
+    }
     fn bits(self) -> u32 {
         self.0.bits()
     }
@@ -394,6 +397,10 @@ impl<R: Real> Real for Count<R> {
     fn le(self, o: Self) -> Self::Mask {
         tick(Op::Other, 1);
         CountMask(self.0.le(o.0))
+    }
+    fn same(self, o: Self) -> Self::Mask {
+        tick(Op::Other, 1);
+        CountMask(self.0.same(o.0))
     }
     fn finite(self) -> Self::Mask {
         // Shift, and, compare.

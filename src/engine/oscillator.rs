@@ -43,6 +43,23 @@ pub trait Oscillator: Sync + Send {
     fn load<R: Real>(&self, lanes: &mut Self::Lanes<R>, i: usize, p: &Self::Params);
     /// Acceleration, Jacobian and observed displacement at in-period time `tau`.
     fn eval<R: Real>(&self, lanes: &Self::Lanes<R>, tau: R, y: R, v: R) -> Eval<R>;
+    /// What an evaluation needs of the time alone (the gear's mesh
+    /// coefficients and STE terms; `tau` itself for models that keep none),
+    /// so that a step's evaluations at one time share it.
+    type Drive<R: Real>: Copy;
+    /// The time-only part of an evaluation at in-period time `tau`.
+    fn drive<R: Real>(&self, lanes: &Self::Lanes<R>, tau: R) -> Self::Drive<R>;
+    /// [`Oscillator::eval`] (without `C`) or [`Oscillator::eval_mode`] (with
+    /// `C`) from the time-only part `drive` of the evaluation time, with the
+    /// same results bit for bit.
+    fn eval_at<R: Real, const C: bool>(
+        &self,
+        lanes: &Self::Lanes<R>,
+        drive: &Self::Drive<R>,
+        y: R,
+        v: R,
+        mode: R,
+    ) -> Eval<R>;
     /// True if the right-hand side switches between smooth branches where the
     /// observed x crosses ±1 (a dead zone of half-width 1), so crossing-aware
     /// stepping ([`crate::engine::crossing`]) applies.

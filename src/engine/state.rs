@@ -8,6 +8,7 @@
 //! window, which keeps the variance free of cancellation).
 
 use crate::engine::oscillator::{Eval, Oscillator};
+use crate::engine::tableau::Stages;
 use crate::lanes::Real;
 
 /// State size with the two tangent vectors (Lyapunov exponents on).
@@ -45,11 +46,21 @@ pub fn rhs<R: Real, M: Oscillator, const N: usize, const C: bool>(
     tau: R,
     s: &[R; N],
 ) -> ([R; N], Eval<R>) {
-    let e = if C {
-        model.eval_mode(lanes, tau, s[0], s[1], mode)
-    } else {
-        model.eval(lanes, tau, s[0], s[1])
-    };
+    rhs_at::<R, M, N, C>(model, lanes, shift, mode, &model.drive(lanes, tau), s)
+}
+
+/// [`rhs`] from the time-only part `drive` of the evaluation time
+/// ([`Oscillator::drive`]).
+#[inline(always)]
+pub fn rhs_at<R: Real, M: Oscillator, const N: usize, const C: bool>(
+    model: &M,
+    lanes: &M::Lanes<R>,
+    shift: R,
+    mode: R,
+    drive: &M::Drive<R>,
+    s: &[R; N],
+) -> ([R; N], Eval<R>) {
+    let e = model.eval_at::<R, C>(lanes, drive, s[0], s[1], mode);
     let mut d = [R::splat(0.0); N];
     d[0] = s[1];
     d[1] = e.acc;
@@ -63,6 +74,32 @@ pub fn rhs<R: Real, M: Oscillator, const N: usize, const C: bool>(
     d[N - 2] = dx;
     d[N - 1] = dx * dx;
     (d, e)
+}
+
+/// The integrated right-hand side as one step's stages call it
+/// ([`Stages`]): stages at one time share the model's
+/// [`Oscillator::drive`] there (one time-only part in five to ten saved,
+/// results bit for bit).
+pub struct StageRhs<'a, R: Real, M: Oscillator, const C: bool> {
+    pub model: &'a M,
+    pub lanes: &'a M::Lanes<R>,
+    /// x at the start of the record window (the quadratures' offset).
+    pub shift: R,
+    /// Each lane's contact mode (with `C`).
+    pub mode: R,
+}
+
+impl<R: Real, M: Oscillator, const N: usize, const C: bool> Stages<R, N> for StageRhs<'_, R, M, C> {
+    type At = M::Drive<R>;
+    type Aux = Eval<R>;
+    #[inline(always)]
+    fn at(&self, tau: R) -> M::Drive<R> {
+        self.model.drive(self.lanes, tau)
+    }
+    #[inline(always)]
+    fn eval(&mut self, at: &M::Drive<R>, s: &[R; N]) -> ([R; N], Eval<R>) {
+        rhs_at::<R, M, N, C>(self.model, self.lanes, self.shift, self.mode, at, s)
+    }
 }
 
 /// Gram–Schmidt on lane `i`'s tangent vectors (once per period); returns

@@ -26,7 +26,7 @@ use crate::engine::record::CaseRecord;
 use crate::engine::recorder::{Jet, Recorder};
 use crate::engine::sample::Sampler;
 use crate::engine::settings::{Chain, Method, Settings};
-use crate::engine::state::{has_tangents, rhs};
+use crate::engine::state::{StageRhs, has_tangents, rhs};
 use crate::engine::tableau::{Pair, error_norm, rk4_step};
 use crate::lanes::{Mask, Real};
 
@@ -303,7 +303,12 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let tr = trial(self.tau, self.tau_end, h_try, !R::none());
         let (h, t_end) = (tr.h, tr.t_end);
         let (model, lanes, shift, mode) = (self.model, &self.lanes, self.shift, self.mode);
-        let mut f = |t: R, s: &[R; N]| rhs::<R, M, N, false>(model, lanes, shift, mode, t, s);
+        let mut f = StageRhs::<R, M, false> {
+            model,
+            lanes,
+            shift,
+            mode,
+        };
         let (end, errn) = match tol {
             Some((rtol, atol)) => {
                 let end = P::step(&mut f, self.tau, h, t_end, &self.y, &self.k1);
@@ -367,7 +372,12 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let tr = trial(self.tau, self.tau_end, h_try, !self.retake);
         let (h, t_end) = (tr.h, tr.t_end);
         let (model, lanes, shift, mode) = (self.model, &self.lanes, self.shift, self.mode);
-        let mut f = |t: R, s: &[R; N]| rhs::<R, M, N, true>(model, lanes, shift, mode, t, s);
+        let mut f = StageRhs::<R, M, true> {
+            model,
+            lanes,
+            shift,
+            mode,
+        };
         let end = P::step(&mut f, self.tau, h, t_end, &self.y, &self.k1);
         let m = N - 2;
         let errn = error_norm(&end.err, &self.y, &end.y, m, R::splat(rtol), R::splat(atol));
@@ -486,7 +496,12 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             let ts = R::select(due, self.sample_at, self.tau);
             let h = ts - self.tau;
             let (model, lanes, shift, mode) = (self.model, &self.lanes, self.shift, self.mode);
-            let mut f = |t: R, s: &[R; N]| rhs::<R, M, N, C>(model, lanes, shift, mode, t, s);
+            let mut f = StageRhs::<R, M, C> {
+                model,
+                lanes,
+                shift,
+                mode,
+            };
             let end = match self.s.method {
                 Method::Rk4 { .. } => rk4_step(&mut f, self.tau, h, ts, &self.y, &self.k1),
                 _ => P::step(&mut f, self.tau, h, ts, &self.y, &self.k1),

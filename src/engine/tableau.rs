@@ -24,7 +24,7 @@
 //! Numer. Algorithms 53 (2010) 383–396; coefficients of the pair
 //! RKV76.IIa ("efficient"), rounded to f64.
 
-use crate::lanes::Real;
+use crate::lanes::{Mask, Real};
 
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;
@@ -71,6 +71,57 @@ pub struct StepEnd<R, A, const N: usize> {
     pub err: [R; N],
 }
 
+/// A right-hand side as a step's stages call it: the part that depends on
+/// the time alone ([`Stages::at`]) apart from the rest ([`Stages::eval`]), so
+/// that stages at one time share it (DP5's last stage and its end, Verner's
+/// last two and its end, RK4's two midpoints). A closure `f(t, y)` is one
+/// whose time-only part is the time itself.
+pub trait Stages<R, const N: usize> {
+    /// What an evaluation needs of its time alone.
+    type At: Copy;
+    /// What the right-hand side reports besides the derivative.
+    type Aux;
+    /// The time-only part at `t`.
+    fn at(&self, t: R) -> Self::At;
+    /// The derivative at `y` and the time of `at`.
+    fn eval(&mut self, at: &Self::At, y: &[R; N]) -> ([R; N], Self::Aux);
+    /// The derivative at `(t, y)`.
+    #[inline(always)]
+    fn call(&mut self, t: R, y: &[R; N]) -> ([R; N], Self::Aux) {
+        let at = self.at(t);
+        self.eval(&at, y)
+    }
+}
+
+impl<R: Copy, A, const N: usize, F: FnMut(R, &[R; N]) -> ([R; N], A)> Stages<R, N> for F {
+    type At = R;
+    type Aux = A;
+    #[inline(always)]
+    fn at(&self, t: R) -> R {
+        t
+    }
+    #[inline(always)]
+    fn eval(&mut self, t: &R, y: &[R; N]) -> ([R; N], A) {
+        self(*t, y)
+    }
+}
+
+/// The time-only part at `t_end`: `at` (the one at `t_next`) where the two
+/// times agree in every lane, as they do unless the step lands.
+#[inline(always)]
+fn at_end<R: Real, const N: usize, S: Stages<R, N>>(
+    f: &S,
+    at: S::At,
+    t_next: R,
+    t_end: R,
+) -> S::At {
+    if t_end.same(t_next).all() {
+        at
+    } else {
+        f.at(t_end)
+    }
+}
+
 #[inline(always)]
 fn comb<R: Real, const N: usize>(y: &[R; N], h: R, terms: &[(f64, &[R; N])]) -> [R; N] {
     std::array::from_fn(|i| {
@@ -89,7 +140,7 @@ fn comb<R: Real, const N: usize>(y: &[R; N], h: R, terms: &[(f64, &[R; N])]) -> 
 /// landing time it wants hit without rounding).
 #[inline(always)]
 pub fn dp5_step<R: Real, A, const N: usize>(
-    f: &mut impl FnMut(R, &[R; N]) -> ([R; N], A),
+    f: &mut impl Stages<R, N, Aux = A>,
     t: R,
     h: R,
     t_end: R,
@@ -97,23 +148,24 @@ pub fn dp5_step<R: Real, A, const N: usize>(
     k1: &[R; N],
 ) -> StepEnd<R, A, N> {
     let st = |c: f64| R::splat(c).mul_add(h, t);
-    let (k2, _) = f(st(C2), &comb(y, h, &[(A21, k1)]));
-    let (k3, _) = f(st(C3), &comb(y, h, &[(A31, k1), (A32, &k2)]));
-    let (k4, _) = f(st(C4), &comb(y, h, &[(A41, k1), (A42, &k2), (A43, &k3)]));
+    let (k2, _) = f.call(st(C2), &comb(y, h, &[(A21, k1)]));
+    let (k3, _) = f.call(st(C3), &comb(y, h, &[(A31, k1), (A32, &k2)]));
+    let (k4, _) = f.call(st(C4), &comb(y, h, &[(A41, k1), (A42, &k2), (A43, &k3)]));
     let y5 = comb(y, h, &[(A51, k1), (A52, &k2), (A53, &k3), (A54, &k4)]);
-    let (k5, _) = f(st(C5), &y5);
+    let (k5, _) = f.call(st(C5), &y5);
     let y6 = comb(
         y,
         h,
         &[(A61, k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)],
     );
-    let (k6, _) = f(t + h, &y6);
+    let a6 = f.at(t + h);
+    let (k6, _) = f.eval(&a6, &y6);
     let yn = comb(
         y,
         h,
         &[(B1, k1), (B3, &k3), (B4, &k4), (B5, &k5), (B6, &k6)],
     );
-    let (k7, aux) = f(t_end, &yn);
+    let (k7, aux) = f.eval(&at_end(f, a6, t + h, t_end), &yn);
     let z = [R::splat(0.0); N];
     let err = comb(
         &z,
@@ -138,7 +190,7 @@ pub fn dp5_step<R: Real, A, const N: usize>(
 /// One classic fourth-order Runge–Kutta step; `err` is zero.
 #[inline(always)]
 pub fn rk4_step<R: Real, A, const N: usize>(
-    f: &mut impl FnMut(R, &[R; N]) -> ([R; N], A),
+    f: &mut impl Stages<R, N, Aux = A>,
     t: R,
     h: R,
     t_end: R,
@@ -146,9 +198,11 @@ pub fn rk4_step<R: Real, A, const N: usize>(
     k1: &[R; N],
 ) -> StepEnd<R, A, N> {
     let half = R::splat(0.5) * h;
-    let (k2, _) = f(t + half, &comb(y, h, &[(0.5, k1)]));
-    let (k3, _) = f(t + half, &comb(y, h, &[(0.5, &k2)]));
-    let (k4, _) = f(t + h, &comb(y, h, &[(1.0, &k3)]));
+    let mid = f.at(t + half);
+    let (k2, _) = f.eval(&mid, &comb(y, h, &[(0.5, k1)]));
+    let (k3, _) = f.eval(&mid, &comb(y, h, &[(0.5, &k2)]));
+    let a4 = f.at(t + h);
+    let (k4, _) = f.eval(&a4, &comb(y, h, &[(1.0, &k3)]));
     let sixth = 1.0 / 6.0;
     let third = 1.0 / 3.0;
     let yn = comb(
@@ -156,7 +210,7 @@ pub fn rk4_step<R: Real, A, const N: usize>(
         h,
         &[(sixth, k1), (third, &k2), (third, &k3), (sixth, &k4)],
     );
-    let (k, aux) = f(t_end, &yn);
+    let (k, aux) = f.eval(&at_end(f, a4, t + h, t_end), &yn);
     StepEnd {
         y: yn,
         k,
@@ -248,7 +302,7 @@ pub const VERN7_STAGES: u64 = 10;
 /// [`dp5_step`], the derivative at the end is evaluated at exactly `t_end`.
 #[inline(always)]
 pub fn vern7_step<R: Real, A, const N: usize>(
-    f: &mut impl FnMut(R, &[R; N]) -> ([R; N], A),
+    f: &mut impl Stages<R, N, Aux = A>,
     t: R,
     h: R,
     t_end: R,
@@ -258,17 +312,17 @@ pub fn vern7_step<R: Real, A, const N: usize>(
     let st = |c: f64| R::splat(c).mul_add(h, t);
     let (a3, a4, a5, a6) = (V_A3, V_A4, V_A5, V_A6);
     let (a7, a8, a9, a10) = (V_A7, V_A8, V_A9, V_A10);
-    let (k2, _) = f(st(V_C[0]), &comb(y, h, &[(V_C[0], k1)]));
-    let (k3, _) = f(st(V_C[1]), &comb(y, h, &[(a3[0], k1), (a3[1], &k2)]));
-    let (k4, _) = f(st(V_C[2]), &comb(y, h, &[(a4[0], k1), (a4[1], &k3)]));
+    let (k2, _) = f.call(st(V_C[0]), &comb(y, h, &[(V_C[0], k1)]));
+    let (k3, _) = f.call(st(V_C[1]), &comb(y, h, &[(a3[0], k1), (a3[1], &k2)]));
+    let (k4, _) = f.call(st(V_C[2]), &comb(y, h, &[(a4[0], k1), (a4[1], &k3)]));
     let y5 = comb(y, h, &[(a5[0], k1), (a5[1], &k3), (a5[2], &k4)]);
-    let (k5, _) = f(st(V_C[3]), &y5);
+    let (k5, _) = f.call(st(V_C[3]), &y5);
     let y6 = comb(
         y,
         h,
         &[(a6[0], k1), (a6[1], &k3), (a6[2], &k4), (a6[3], &k5)],
     );
-    let (k6, _) = f(st(V_C[4]), &y6);
+    let (k6, _) = f.call(st(V_C[4]), &y6);
     let y7 = comb(
         y,
         h,
@@ -280,7 +334,7 @@ pub fn vern7_step<R: Real, A, const N: usize>(
             (a7[4], &k6),
         ],
     );
-    let (k7, _) = f(st(V_C[5]), &y7);
+    let (k7, _) = f.call(st(V_C[5]), &y7);
     let y8 = comb(
         y,
         h,
@@ -293,7 +347,7 @@ pub fn vern7_step<R: Real, A, const N: usize>(
             (a8[5], &k7),
         ],
     );
-    let (k8, _) = f(st(V_C[6]), &y8);
+    let (k8, _) = f.call(st(V_C[6]), &y8);
     let y9 = comb(
         y,
         h,
@@ -307,7 +361,8 @@ pub fn vern7_step<R: Real, A, const N: usize>(
             (a9[6], &k8),
         ],
     );
-    let (k9, _) = f(t + h, &y9);
+    let a9 = f.at(t + h);
+    let (k9, _) = f.eval(&a9, &y9);
     let y10 = comb(
         y,
         h,
@@ -320,7 +375,7 @@ pub fn vern7_step<R: Real, A, const N: usize>(
             (a10[5], &k7),
         ],
     );
-    let (k10, _) = f(t + h, &y10);
+    let (k10, _) = f.eval(&a9, &y10);
     let b = V_B;
     let yn = comb(
         y,
@@ -335,7 +390,7 @@ pub fn vern7_step<R: Real, A, const N: usize>(
             (b[6], &k9),
         ],
     );
-    let (kn, aux) = f(t_end, &yn);
+    let (kn, aux) = f.eval(&at_end(f, a9, t + h, t_end), &yn);
     let e = V_E;
     let z = [R::splat(0.0); N];
     let err = comb(
@@ -383,7 +438,7 @@ pub trait Pair {
     const RECALL: bool;
     /// One step, as [`dp5_step`].
     fn step<R: Real, A, const N: usize>(
-        f: &mut impl FnMut(R, &[R; N]) -> ([R; N], A),
+        f: &mut impl Stages<R, N, Aux = A>,
         t: R,
         h: R,
         t_end: R,
@@ -407,7 +462,7 @@ impl Pair for Dp5 {
     }
     #[inline(always)]
     fn step<R: Real, A, const N: usize>(
-        f: &mut impl FnMut(R, &[R; N]) -> ([R; N], A),
+        f: &mut impl Stages<R, N, Aux = A>,
         t: R,
         h: R,
         t_end: R,
@@ -434,7 +489,7 @@ impl Pair for Vern7 {
     }
     #[inline(always)]
     fn step<R: Real, A, const N: usize>(
-        f: &mut impl FnMut(R, &[R; N]) -> ([R; N], A),
+        f: &mut impl Stages<R, N, Aux = A>,
         t: R,
         h: R,
         t_end: R,

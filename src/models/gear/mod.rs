@@ -129,16 +129,10 @@ impl Gear {
         }
     }
 
-    /// The right-hand side with the dead zone `dz` (value and slope).
+    /// The time-only part of the right-hand side at τ: the mesh-cycle
+    /// coefficients and the STE with its first two derivatives.
     #[inline(always)]
-    fn eval_with<R: Real>(
-        &self,
-        l: &GearLanes<R>,
-        tau: R,
-        y: R,
-        v: R,
-        dz: impl Fn(R) -> (R, R),
-    ) -> Eval<R> {
+    fn drive_at<R: Real>(&self, l: &GearLanes<R>, tau: R) -> GearDrive<R> {
         let one = R::splat(1.0);
         // One sin_cos per evaluation; |ωτ| ≤ π keeps the reduction exact.
         let (s1, c1) = (l.omega * tau).sin_cos();
@@ -182,9 +176,28 @@ impl Gear {
             ),
         };
         let lam = lp.mul_add(lp, l.eta * lg * lg);
-        let d = l.two_xi * lam;
-        let kk = lam * k * l.inv_1p_eta;
-        let f = l.f_p * l.eta.mul_add(lg, lp);
+        GearDrive {
+            e,
+            ed,
+            edd,
+            d: l.two_xi * lam,
+            kk: lam * k * l.inv_1p_eta,
+            f: l.f_p * l.eta.mul_add(lg, lp),
+        }
+    }
+
+    /// The right-hand side from its time-only part `g`, with the dead zone
+    /// `dz` (value and slope).
+    #[inline(always)]
+    fn respond<R: Real>(&self, g: &GearDrive<R>, y: R, v: R, dz: impl Fn(R) -> (R, R)) -> Eval<R> {
+        let GearDrive {
+            e,
+            ed,
+            edd,
+            d,
+            kk,
+            f,
+        } = *g;
         match self.form {
             Form::Relative => {
                 let (fx, dfx) = dz(y);
@@ -213,6 +226,19 @@ impl Gear {
             }
         }
     }
+}
+
+/// The time-only part of the gear's right-hand side ([`Oscillator::drive`]):
+/// the STE e, e′, e″, the damping 2ξΛ, the stiffness term Λk/(1+η) and the
+/// load term.
+#[derive(Clone, Copy, Debug)]
+pub struct GearDrive<R> {
+    e: R,
+    ed: R,
+    edd: R,
+    d: R,
+    kk: R,
+    f: R,
 }
 
 /// Dead zone of half-width 1: f(u) = u − clamp(u, −1, 1), and f′(u).
@@ -302,7 +328,28 @@ impl Oscillator for Gear {
 
     #[inline(always)]
     fn eval<R: Real>(&self, l: &GearLanes<R>, tau: R, y: R, v: R) -> Eval<R> {
-        self.eval_with(l, tau, y, v, dead_zone)
+        self.respond(&self.drive_at(l, tau), y, v, dead_zone)
+    }
+
+    type Drive<R: Real> = GearDrive<R>;
+    #[inline(always)]
+    fn drive<R: Real>(&self, l: &GearLanes<R>, tau: R) -> GearDrive<R> {
+        self.drive_at(l, tau)
+    }
+    #[inline(always)]
+    fn eval_at<R: Real, const C: bool>(
+        &self,
+        _l: &GearLanes<R>,
+        g: &GearDrive<R>,
+        y: R,
+        v: R,
+        mode: R,
+    ) -> Eval<R> {
+        if C {
+            self.respond(g, y, v, |u| dead_zone_mode(u, mode))
+        } else {
+            self.respond(g, y, v, dead_zone)
+        }
     }
 
     fn switching(&self) -> bool {
@@ -311,7 +358,7 @@ impl Oscillator for Gear {
 
     #[inline(always)]
     fn eval_mode<R: Real>(&self, l: &GearLanes<R>, tau: R, y: R, v: R, mode: R) -> Eval<R> {
-        self.eval_with(l, tau, y, v, |u| dead_zone_mode(u, mode))
+        self.respond(&self.drive_at(l, tau), y, v, |u| dead_zone_mode(u, mode))
     }
 
     fn omega(&self, p: &Params) -> f64 {
