@@ -90,3 +90,27 @@ pub trait Oscillator: Sync + Send {
     /// Period mean of ∂y″/∂y′: the exact sum of the two Lyapunov exponents.
     fn mean_trace(&self, p: &Self::Params) -> f64;
 }
+
+/// The [`Oscillator`] items for a model whose time-only part is the time
+/// itself ([`Oscillator::Drive`] = τ): its stages share nothing but τ.
+macro_rules! drive_is_time {
+    () => {
+        type Drive<R: $crate::lanes::Real> = R;
+        #[inline(always)]
+        fn drive<R: $crate::lanes::Real>(&self, _l: &Self::Lanes<R>, tau: R) -> R {
+            tau
+        }
+        #[inline(always)]
+        fn eval_at<R: $crate::lanes::Real, const C: bool>(
+            &self,
+            l: &Self::Lanes<R>,
+            tau: &R,
+            y: R,
+            v: R,
+            _mode: R,
+        ) -> $crate::engine::oscillator::Eval<R> {
+            self.eval(l, *tau, y, v)
+        }
+    };
+}
+pub(crate) use drive_is_time;

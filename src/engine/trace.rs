@@ -176,22 +176,7 @@ mod tests {
                 xdd: acc,
             }
         }
-        type Drive<R: Real> = R;
-        #[inline(always)]
-        fn drive<R: Real>(&self, _l: &[R; 3], tau: R) -> R {
-            tau
-        }
-        #[inline(always)]
-        fn eval_at<R: Real, const C: bool>(
-            &self,
-            l: &[R; 3],
-            tau: &R,
-            y: R,
-            v: R,
-            _mode: R,
-        ) -> Eval<R> {
-            self.eval(l, *tau, y, v)
-        }
+        crate::engine::oscillator::drive_is_time!();
 
         fn omega(&self, p: &LinearParams) -> f64 {
             p.omega

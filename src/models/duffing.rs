@@ -72,22 +72,7 @@ impl Oscillator for Duffing {
         }
     }
 
-    type Drive<R: Real> = R;
-    #[inline(always)]
-    fn drive<R: Real>(&self, _l: &DuffingLanes<R>, tau: R) -> R {
-        tau
-    }
-    #[inline(always)]
-    fn eval_at<R: Real, const C: bool>(
-        &self,
-        l: &DuffingLanes<R>,
-        tau: &R,
-        y: R,
-        v: R,
-        _mode: R,
-    ) -> Eval<R> {
-        self.eval(l, *tau, y, v)
-    }
+    crate::engine::oscillator::drive_is_time!();
 
     fn omega(&self, p: &DuffingParams) -> f64 {
         p.omega

@@ -79,22 +79,7 @@ impl Oscillator for Pendulum {
         }
     }
 
-    type Drive<R: Real> = R;
-    #[inline(always)]
-    fn drive<R: Real>(&self, _l: &PendulumLanes<R>, tau: R) -> R {
-        tau
-    }
-    #[inline(always)]
-    fn eval_at<R: Real, const C: bool>(
-        &self,
-        l: &PendulumLanes<R>,
-        tau: &R,
-        y: R,
-        v: R,
-        _mode: R,
-    ) -> Eval<R> {
-        self.eval(l, *tau, y, v)
-    }
+    crate::engine::oscillator::drive_is_time!();
 
     fn omega(&self, p: &PendulumParams) -> f64 {
         p.omega
