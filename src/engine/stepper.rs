@@ -291,6 +291,18 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         with_pair!(a.cross, a.s.method, pair_loop)
     }
 
+    /// The right-hand side as this step's stages call it (with `C`, on each
+    /// lane's contact mode).
+    #[inline(always)]
+    fn stage_rhs<const C: bool>(&self) -> StageRhs<'_, R, M, C> {
+        StageRhs {
+            model: self.model,
+            lanes: &self.lanes,
+            shift: self.shift,
+            mode: self.mode,
+        }
+    }
+
     /// One attempted plain step of the pair `P` (or, for an RK4 run, of
     /// RK4) in every lane, then the lanes' events.
     #[inline(always)]
@@ -302,13 +314,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         };
         let tr = trial(self.tau, self.tau_end, h_try, !R::none());
         let (h, t_end) = (tr.h, tr.t_end);
-        let (model, lanes, shift, mode) = (self.model, &self.lanes, self.shift, self.mode);
-        let mut f = StageRhs::<R, M, false> {
-            model,
-            lanes,
-            shift,
-            mode,
-        };
+        let mut f = self.stage_rhs::<false>();
         let (end, errn) = match tol {
             Some((rtol, atol)) => {
                 let end = P::step(&mut f, self.tau, h, t_end, &self.y, &self.k1);
@@ -371,13 +377,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         // A retake must end on its crossing, not be stretched to a landing.
         let tr = trial(self.tau, self.tau_end, h_try, !self.retake);
         let (h, t_end) = (tr.h, tr.t_end);
-        let (model, lanes, shift, mode) = (self.model, &self.lanes, self.shift, self.mode);
-        let mut f = StageRhs::<R, M, true> {
-            model,
-            lanes,
-            shift,
-            mode,
-        };
+        let mut f = self.stage_rhs::<true>();
         let end = P::step(&mut f, self.tau, h, t_end, &self.y, &self.k1);
         let m = N - 2;
         let errn = error_norm(&end.err, &self.y, &end.y, m, R::splat(rtol), R::splat(atol));
@@ -495,13 +495,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             }
             let ts = R::select(due, self.sample_at, self.tau);
             let h = ts - self.tau;
-            let (model, lanes, shift, mode) = (self.model, &self.lanes, self.shift, self.mode);
-            let mut f = StageRhs::<R, M, C> {
-                model,
-                lanes,
-                shift,
-                mode,
-            };
+            let mut f = self.stage_rhs::<C>();
             let end = match self.s.method {
                 Method::Rk4 { .. } => rk4_step(&mut f, self.tau, h, ts, &self.y, &self.k1),
                 _ => P::step(&mut f, self.tau, h, ts, &self.y, &self.k1),

@@ -129,63 +129,6 @@ impl Gear {
         }
     }
 
-    /// The time-only part of the right-hand side at τ: the mesh-cycle
-    /// coefficients and the STE with its first two derivatives.
-    #[inline(always)]
-    fn drive_at<R: Real>(&self, l: &GearLanes<R>, tau: R) -> GearDrive<R> {
-        let one = R::splat(1.0);
-        // One sin_cos per evaluation; |ωτ| ≤ π keeps the reduction exact.
-        let (s1, c1) = (l.omega * tau).sin_cos();
-        let h1 = &l.h[0];
-        let mut lp = one + h1.pc * c1 - h1.ps * s1;
-        let mut lg = one + h1.gc * c1 - h1.gs * s1;
-        let mut k = one + h1.kc * c1 - h1.ks * s1;
-        // Sine STE sums: Σ A cos(jθ+φ), Σ j A sin(jθ+φ), Σ j² A cos(jθ+φ).
-        let mut osc = h1.ec * c1 - h1.es * s1;
-        let mut sin_sum = h1.ec * s1 + h1.es * c1;
-        let mut cos2_sum = osc;
-        if self.harmonics > 1 {
-            // cos jθ, sin jθ by the Chebyshev recurrence, no trigonometry.
-            let two_c = R::splat(2.0) * c1;
-            let (mut cp, mut sp, mut c, mut s) = (one, R::splat(0.0), c1, s1);
-            for j in 1..self.harmonics {
-                (cp, sp, c, s) = (c, s, two_c * c - cp, two_c * s - sp);
-                let h = &l.h[j];
-                lp += h.pc * c - h.ps * s;
-                lg += h.gc * c - h.gs * s;
-                k += h.kc * c - h.ks * s;
-                if self.ste == Ste::Sine {
-                    let jj = R::splat((j + 1) as f64);
-                    let o = h.ec * c - h.es * s;
-                    osc += o;
-                    sin_sum += jj * (h.ec * s + h.es * c);
-                    cos2_sum += jj * jj * o;
-                }
-            }
-        }
-        let (e, ed, edd) = match self.ste {
-            Ste::Parabolic => {
-                let s = l.w_np * tau;
-                let two_na_w = R::splat(2.0) * l.neg_a * l.w_np;
-                (l.neg_a * s * s, two_na_w * s, two_na_w * l.w_np)
-            }
-            Ste::Sine => (
-                l.e_0 + osc,
-                -(l.omega * sin_sum),
-                -(l.omega * l.omega * cos2_sum),
-            ),
-        };
-        let lam = lp.mul_add(lp, l.eta * lg * lg);
-        GearDrive {
-            e,
-            ed,
-            edd,
-            d: l.two_xi * lam,
-            kk: lam * k * l.inv_1p_eta,
-            f: l.f_p * l.eta.mul_add(lg, lp),
-        }
-    }
-
     /// The right-hand side from its time-only part `g`, with the dead zone
     /// `dz` (value and slope).
     #[inline(always)]
@@ -328,14 +271,67 @@ impl Oscillator for Gear {
 
     #[inline(always)]
     fn eval<R: Real>(&self, l: &GearLanes<R>, tau: R, y: R, v: R) -> Eval<R> {
-        self.respond(&self.drive_at(l, tau), y, v, dead_zone)
+        self.eval_at::<R, false>(l, &self.drive(l, tau), y, v, R::splat(0.0))
     }
 
     type Drive<R: Real> = GearDrive<R>;
+    /// The time-only part of the right-hand side at τ: the mesh-cycle
+    /// coefficients and the STE with its first two derivatives.
     #[inline(always)]
     fn drive<R: Real>(&self, l: &GearLanes<R>, tau: R) -> GearDrive<R> {
-        self.drive_at(l, tau)
+        let one = R::splat(1.0);
+        // One sin_cos per evaluation; |ωτ| ≤ π keeps the reduction exact.
+        let (s1, c1) = (l.omega * tau).sin_cos();
+        let h1 = &l.h[0];
+        let mut lp = one + h1.pc * c1 - h1.ps * s1;
+        let mut lg = one + h1.gc * c1 - h1.gs * s1;
+        let mut k = one + h1.kc * c1 - h1.ks * s1;
+        // Sine STE sums: Σ A cos(jθ+φ), Σ j A sin(jθ+φ), Σ j² A cos(jθ+φ).
+        let mut osc = h1.ec * c1 - h1.es * s1;
+        let mut sin_sum = h1.ec * s1 + h1.es * c1;
+        let mut cos2_sum = osc;
+        if self.harmonics > 1 {
+            // cos jθ, sin jθ by the Chebyshev recurrence, no trigonometry.
+            let two_c = R::splat(2.0) * c1;
+            let (mut cp, mut sp, mut c, mut s) = (one, R::splat(0.0), c1, s1);
+            for j in 1..self.harmonics {
+                (cp, sp, c, s) = (c, s, two_c * c - cp, two_c * s - sp);
+                let h = &l.h[j];
+                lp += h.pc * c - h.ps * s;
+                lg += h.gc * c - h.gs * s;
+                k += h.kc * c - h.ks * s;
+                if self.ste == Ste::Sine {
+                    let jj = R::splat((j + 1) as f64);
+                    let o = h.ec * c - h.es * s;
+                    osc += o;
+                    sin_sum += jj * (h.ec * s + h.es * c);
+                    cos2_sum += jj * jj * o;
+                }
+            }
+        }
+        let (e, ed, edd) = match self.ste {
+            Ste::Parabolic => {
+                let s = l.w_np * tau;
+                let two_na_w = R::splat(2.0) * l.neg_a * l.w_np;
+                (l.neg_a * s * s, two_na_w * s, two_na_w * l.w_np)
+            }
+            Ste::Sine => (
+                l.e_0 + osc,
+                -(l.omega * sin_sum),
+                -(l.omega * l.omega * cos2_sum),
+            ),
+        };
+        let lam = lp.mul_add(lp, l.eta * lg * lg);
+        GearDrive {
+            e,
+            ed,
+            edd,
+            d: l.two_xi * lam,
+            kk: lam * k * l.inv_1p_eta,
+            f: l.f_p * l.eta.mul_add(lg, lp),
+        }
     }
+
     #[inline(always)]
     fn eval_at<R: Real, const C: bool>(
         &self,
@@ -358,7 +354,7 @@ impl Oscillator for Gear {
 
     #[inline(always)]
     fn eval_mode<R: Real>(&self, l: &GearLanes<R>, tau: R, y: R, v: R, mode: R) -> Eval<R> {
-        self.respond(&self.drive_at(l, tau), y, v, |u| dead_zone_mode(u, mode))
+        self.eval_at::<R, true>(l, &self.drive(l, tau), y, v, mode)
     }
 
     fn omega(&self, p: &Params) -> f64 {
