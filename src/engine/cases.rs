@@ -229,7 +229,7 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
         self.retake = R::mask_with(self.retake, i, false);
         self.switched = R::mask_with(self.switched, i, false);
         set(&mut self.pending, i, f64::NAN);
-        for r in &mut self.recall {
+        for r in self.recall.iter_mut().chain(&mut self.crossed_at) {
             set(r, i, f64::NAN);
         }
         self.active = R::mask_with(self.active, i, true);

@@ -88,9 +88,11 @@ pub struct Moved<R: Real> {
 
 impl<R: Real> Recorder<R> {
     /// Take one accepted step from `s` to `e` into account, in lanes `on`,
-    /// and say where the running extremes moved.
+    /// and say where the running extremes moved. With `by_x` the impacts
+    /// are counted here, from x at the step's ends and extremum; without,
+    /// the stepper counts them at its mode switches ([`Self::impact`]).
     #[inline(always)]
-    pub fn step(&mut self, on: R::Mask, h: R, s: &Jet<R>, e: &Jet<R>) -> Moved<R> {
+    pub fn step(&mut self, on: R::Mask, h: R, s: &Jet<R>, e: &Jet<R>, by_x: bool) -> Moved<R> {
         let one = R::splat(1.0);
         let out0 = s.x.abs().ge(one);
         let out1 = e.x.abs().ge(one);
@@ -122,8 +124,16 @@ impl<R: Real> Recorder<R> {
         }
         self.x_min = R::select(on, self.x_min.min(lo), self.x_min);
         self.x_max = R::select(on, self.x_max.max(hi), self.x_max);
-        self.impacts += R::select(count, one, R::splat(0.0));
+        if by_x {
+            self.impacts += R::select(count, one, R::splat(0.0));
+        }
         moved
+    }
+
+    /// Count an impact (x leaving contact) in the lanes of `on`.
+    #[inline(always)]
+    pub fn impact(&mut self, on: R::Mask) {
+        self.impacts += R::select(on, R::splat(1.0), R::splat(0.0));
     }
 
     /// Restart lane `i` at x.
@@ -156,7 +166,7 @@ mod tests {
         assert!((x - 1.0).abs() < 3e-11, "{x}");
         let mut r = Recorder::<f64>::default();
         r.reset_lane(0, jet(-0.3).x);
-        r.step(true, 0.5, &jet(-0.3), &jet(0.2));
+        r.step(true, 0.5, &jet(-0.3), &jet(0.2), true);
         assert!((r.x_max - 1.0).abs() < 3.5e-7);
         assert_eq!(r.impacts, 0.0);
     }
@@ -171,7 +181,7 @@ mod tests {
             a: 2.0,
         };
         let mut r = Recorder::<f64>::default();
-        r.step(true, 1.0, &jet(-0.5), &jet(0.5));
+        r.step(true, 1.0, &jet(-0.5), &jet(0.5), true);
         assert_eq!(r.impacts, 1.0);
         assert!((r.x_min - 0.95).abs() < 1e-12);
     }

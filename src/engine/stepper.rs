@@ -128,6 +128,10 @@ pub(crate) struct Batch<'a, R: Real, M: Oscillator, const N: usize> {
     pub(crate) recall: [R; 4],
     /// The slot whose step is still to be learnt (NaN: none).
     pub(crate) pending: R,
+    /// Per lane, the phase τ at which it last crossed each edge: leaving
+    /// mode 0 upward, 0 downward, +1 and −1 (slots 0–3); NaN where not seen
+    /// in this case. See [`Self::aim`].
+    pub(crate) crossed_at: [R; 4],
     /// Overshoot beyond an edge still counted as inside (see [`crate::engine::crossing`]).
     pub(crate) band: R,
     /// τ of each traced lane's next side sample (+∞: none in this half).
@@ -148,6 +152,15 @@ pub(crate) struct Inside<R: Real, const N: usize> {
     /// Time from the step's start to the extreme, on the interpolant; NaN
     /// where the extreme is a step's end (exact already) or not seen yet.
     pub(crate) dt: R,
+}
+
+/// The edge x = ±1 between contact modes `from` and `to` (adjacent), and
+/// the direction (±1) in which x crosses it going from one to the other.
+#[inline(always)]
+fn edge_of<R: Real>(from: R, to: R) -> (R, R) {
+    let dir = to - from;
+    let edge = R::select(from.abs().gt(R::splat(0.5)), from, to);
+    (edge, dir)
 }
 
 pub(crate) fn set<R: Real>(r: &mut R, i: usize, v: f64) {
@@ -198,6 +211,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             h_after: z,
             recall: [R::splat(f64::NAN); 4],
             pending: R::splat(f64::NAN),
+            crossed_at: [R::splat(f64::NAN); 4],
             band: match s.method.tolerances() {
                 // Far below the error a crossing makes (see crossing.rs) and
                 // above the landing's miss, which is of the order of the tolerance.
@@ -374,8 +388,15 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             unreachable!("crossing-aware stepping is adaptive only")
         };
         let h_try = self.h;
+        let fresh = !self.retake;
+        let (h_aim, aimed, aim_to) = if P::RECALL {
+            self.aim(h_try, fresh)
+        } else {
+            (h_try, R::none(), self.mode)
+        };
         // A retake must end on its crossing, not be stretched to a landing.
-        let tr = trial(self.tau, self.tau_end, h_try, !self.retake);
+        let tr = trial(self.tau, self.tau_end, h_aim, fresh);
+        let aimed = aimed & !tr.land;
         let (h, t_end) = (tr.h, tr.t_end);
         let mut f = self.stage_rhs::<true>();
         let end = P::step(&mut f, self.tau, h, t_end, &self.y, &self.k1);
@@ -390,6 +411,14 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         // A retake ends on its edge by construction: only fresh trials are tested.
         let exit = locate_exit(ok & !self.retake, h, &self.jet, &jet, self.mode, self.band);
         let accept = ok & !exit.mask;
+        // An aimed step that ended on its edge, moving out: it crosses there.
+        let hit = if P::RECALL {
+            let (edge_x, out) = edge_of(self.mode, aim_to);
+            aimed & accept & (jet.x - edge_x).abs().le(self.band) & (out * jet.v).gt(R::splat(0.0))
+        } else {
+            R::none()
+        };
+        let (from, start) = (self.mode, (self.tau, self.jet));
         if S {
             self.side_samples::<true, P>(accept, t_end);
         }
@@ -400,7 +429,9 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let landed = accept & land;
         let (hn, suggested) =
             next_size::<R, P>(&tr, h_try, errn, self.rejected, landed, self.h_max);
-        let edge = accept & self.retake;
+        let retaken = accept & self.retake;
+        let edge = retaken | hit;
+        self.cross_to = R::select(hit, aim_to, self.cross_to);
         // Switching back at the same point would never end (x′ = 0 on the
         // edge): take half the step in the mode instead, then switch.
         let stuck = exit.mask & exit.now & self.switched;
@@ -408,14 +439,16 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let later = exit.mask & !now;
         let theta = R::select(stuck, R::splat(0.5), exit.theta);
         self.switched = (self.switched & !accept) | now;
-        let hn = R::select(edge, self.h_after, hn);
+        let hn = R::select(retaken, self.h_after, hn);
+        // An aimed step was cut short for the crossing, not for the error.
+        let hn = R::select(aimed & accept & !hit, suggested.min(h_try), hn);
         let hn = R::select(now, h_try, hn);
         let hn = R::select(later, theta * h, hn);
         let hn = if P::RECALL {
             let strobe = landed & self.tau_end.le(zero);
             let into = R::select(edge, self.cross_to, exit.to) + one;
             let slot = R::select(strobe, R::splat(3.0), into);
-            let full = accept & !land & !self.retake;
+            let full = accept & !land & !self.retake & !aimed;
             self.recall(edge | now | strobe, slot, full, suggested, hn)
         } else {
             hn
@@ -423,8 +456,27 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         self.h_after = R::select(later, suggested, self.h_after);
         self.h = R::select(self.active, hn, self.h);
         self.rejected = self.active & !ok;
+        if P::RECALL {
+            let (t0, s0) = start;
+            // Where each crossing really was, and where a missed aim's will be.
+            self.remember(edge, (from, self.cross_to), (t_end, &jet), h, false);
+            self.remember(now, (from, exit.to), (t0, &s0), h, false);
+            self.remember(
+                aimed & accept & !hit,
+                (from, aim_to),
+                (t_end, &jet),
+                h,
+                true,
+            );
+        }
         self.mode = R::select(edge, self.cross_to, self.mode);
         self.mode = R::select(now, exit.to, self.mode);
+        if P::RECALL {
+            // Leaving contact is an impact.
+            let left = (edge | now) & self.rec & from.abs().gt(R::splat(0.5));
+            self.recorder
+                .impact(left & self.mode.abs().lt(R::splat(0.5)));
+        }
         self.cross_to = R::select(later, exit.to, self.cross_to);
         self.retake = later;
         self.steps += R::select(accept, one, zero);
@@ -442,6 +494,72 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let landed = accept & land & !bad;
         if (bad | landed).any() {
             self.events(landed, bad);
+        }
+    }
+
+    /// The step to try in each fresh lane (`fresh`: not a retake) and the
+    /// lanes aimed: `h_try`, or shorter to end where the lane crossed an
+    /// edge of its mode the last time ([`Self::crossed_at`]) if that lies
+    /// within it; and the mode each aimed lane would enter there.
+    ///
+    /// On a periodic orbit each crossing recurs at the same phase, so the
+    /// aimed step ends on the edge (within `band`) and the lane switches
+    /// mode there: no trial is dropped for the crossing. Without the aim
+    /// each crossing costs a trial step that leaves the mode, dropped,
+    /// and the retake up to the crossing.
+    #[inline(always)]
+    fn aim(&self, h_try: R, fresh: R::Mask) -> (R, R::Mask, R) {
+        let (zero, one, half) = (R::splat(0.0), R::splat(1.0), R::splat(0.5));
+        let a = &self.crossed_at;
+        let inner = self.mode.abs().lt(half);
+        // Inside the backlash both edges are ahead; in contact only one.
+        let c1 = R::select(inner, a[0], R::select(self.mode.gt(half), a[2], a[3]));
+        let c2 = R::select(inner, a[1], R::splat(f64::NAN));
+        let (d1, d2) = (c1 - self.tau, c2 - self.tau);
+        let v1 = d1.gt(zero) & d1.lt(h_try);
+        let v2 = d2.gt(zero) & d2.lt(h_try);
+        let second = v2 & (!v1 | d2.lt(d1));
+        let aimed = fresh & (v1 | v2);
+        let to = R::select(second, -one, R::select(inner, one, zero));
+        let dt = R::select(second, d2, d1);
+        (R::select(aimed, dt, h_try), aimed, to)
+    }
+
+    /// Remember in the lanes of `on`, which leave mode `from` for `to`, the
+    /// phase at which x reaches the edge between them, from the point
+    /// (`t`, `s`) near it: t + (edge − x)/x′. A crossing's own point is kept
+    /// where that step is not small (a graze); with `ahead` (an aimed step
+    /// that stopped short) only a later phase is kept, else none.
+    #[inline(always)]
+    fn remember(
+        &mut self,
+        on: R::Mask,
+        (from, to): (R, R),
+        (t, s): (R, &Jet<R>),
+        h: R,
+        ahead: bool,
+    ) {
+        if !on.any() {
+            return;
+        }
+        let (zero, half) = (R::splat(0.0), R::splat(0.5));
+        let (edge_x, _) = edge_of(from, to);
+        let dt = (edge_x - s.x) / s.v;
+        let small = dt.finite() & dt.abs().le(R::splat(0.25) * h);
+        let tc = if ahead {
+            R::select(small & dt.gt(zero), t + dt, R::splat(f64::NAN))
+        } else {
+            R::select(small, t + dt, t)
+        };
+        let inner = from.abs().lt(half);
+        let slot = R::select(
+            inner,
+            R::select(to.gt(zero), zero, R::splat(1.0)),
+            R::select(from.gt(zero), R::splat(2.0), R::splat(3.0)),
+        );
+        for (k, c) in self.crossed_at.iter_mut().enumerate() {
+            let here = on & slot.le(R::splat(k as f64)) & slot.ge(R::splat(k as f64));
+            *c = R::select(here, tc, *c);
         }
     }
 
@@ -522,7 +640,13 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         k: &[R; N],
         jet: Jet<R>,
     ) {
-        let moved = self.recorder.step(accept & self.rec, h, &self.jet, &jet);
+        // Verner's crossing-aware steps end within `band` of an edge on
+        // either side, so x at a step's end no longer tells the mode: its
+        // impacts are counted at the mode switches (in `step_cross`).
+        let by_x = !(P::RECALL && self.cross);
+        let moved = self
+            .recorder
+            .step(accept & self.rec, h, &self.jet, &jet, by_x);
         if P::REFINE {
             let [lo, hi] = &mut self.ext;
             for (e, inside, end) in [
