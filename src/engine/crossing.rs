@@ -19,7 +19,7 @@
 //! taking a sliver of a step: a landing a hair short of the edge, or a
 //! velocity jump turning a lane round on the edge, never causes chattering.
 
-use crate::engine::recorder::{Jet, extremum_at, quintic};
+use crate::engine::recorder::{Jet, extremum_at, hull, quintic};
 use crate::lanes::{Mask, Real};
 
 /// The contact mode of an observed displacement x: +1 above the backlash
@@ -76,7 +76,16 @@ pub fn locate_exit<R: Real>(
     let end = on & (end_up | e.x.lt(lo_b));
     let turns = on & (s.v * e.v).lt(zero);
     let (mut has, mut ext, mut ext_up, mut te) = (R::none(), R::none(), R::none(), one);
-    if turns.any() {
+    // Most turns lie far from an edge: where the interpolant's hull stays
+    // inside the region and no end left it, the result is "no exit" without
+    // locating the extremum.
+    let near = || {
+        let (b_lo, b_hi) = hull(h, s, e);
+        // The margin covers the rounding of hull and interpolant alike.
+        let m = R::splat(1e-9);
+        (turns & (b_hi.gt(hi_b - m) | b_lo.lt(lo_b + m))).any()
+    };
+    if turns.any() && (end.any() || near()) {
         let (h_, t, xe) = extremum_at(h, s, e);
         has = on & h_;
         ext_up = has & xe.gt(hi_b);

@@ -51,6 +51,26 @@ pub(crate) fn quintic<R: Real>(h: R, s: &Jet<R>, e: &Jet<R>) -> [R; 6] {
     ]
 }
 
+/// Bounds (lo, hi) of the quintic Hermite interpolant of x over the step:
+/// the extremes of its Bernstein coefficients, whose convex hull holds the
+/// curve. A few operations, so a caller can skip [`extremum_at`] where no
+/// extremum could matter.
+#[inline(always)]
+pub(crate) fn hull<R: Real>(h: R, s: &Jet<R>, e: &Jet<R>) -> (R, R) {
+    let c = R::splat;
+    let (hv0, hv1) = (h * s.v, h * e.v);
+    let (ha0, ha1) = (h * h * s.a, h * h * e.a);
+    let b1 = c(0.2).mul_add(hv0, s.x);
+    let b2 = c(0.05).mul_add(ha0, c(0.4).mul_add(hv0, s.x));
+    let b3 = c(0.05).mul_add(ha1, c(-0.4).mul_add(hv1, e.x));
+    let b4 = c(-0.2).mul_add(hv1, e.x);
+    let (lo, hi) = (s.x.min(e.x), s.x.max(e.x));
+    (
+        lo.min(b1.min(b2)).min(b3.min(b4)),
+        hi.max(b1.max(b2)).max(b3.max(b4)),
+    )
+}
+
 /// Lanes where x′ changes sign inside the step, the extremum's place
 /// θ ∈ [0, 1] in the step and x there (Newton on the interpolant's
 /// derivative, started from the secant root).
@@ -169,6 +189,35 @@ mod tests {
         r.step(true, 0.5, &jet(-0.3), &jet(0.2), true);
         assert!((r.x_max - 1.0).abs() < 3.5e-7);
         assert_eq!(r.impacts, 0.0);
+    }
+
+    #[test]
+    fn the_hull_holds_the_interpolant_and_its_ends() {
+        for k in 0..64 {
+            let f = k as f64 * 0.37;
+            let s = Jet {
+                x: 3.0 * f.sin(),
+                v: 2.0 * (1.3 * f).cos(),
+                a: -5.0 * (0.7 * f).sin(),
+            };
+            let e = Jet {
+                x: 2.0 * (0.9 * f).cos(),
+                v: -1.5 * (1.7 * f).sin(),
+                a: 4.0 * (0.3 * f).cos(),
+            };
+            let h = 0.1 + (k % 7) as f64 * 0.3;
+            let p = quintic(h, &s, &e);
+            let (lo, hi) = hull(h, &s, &e);
+            let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
+            for i in 0..=400 {
+                let t = i as f64 / 400.0;
+                let x = p[0] + t * (p[1] + t * (p[2] + t * (p[3] + t * (p[4] + t * p[5]))));
+                (min, max) = (min.min(x), max.max(x));
+            }
+            assert!(lo <= min + 1e-12 && max <= hi + 1e-12, "{k}: {lo} {min} {max} {hi}");
+            // The ends are coefficients, so the hull is never narrower than them.
+            assert!(lo <= s.x.min(e.x) && hi >= s.x.max(e.x));
+        }
     }
 
     #[test]
