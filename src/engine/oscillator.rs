@@ -81,6 +81,13 @@ pub trait Oscillator: Sync + Send {
     fn half_jump(&self, _p: &Self::Params) -> Option<f64> {
         None
     }
+    /// The right-hand side is smooth across τ = ±T/2 and its phase τ may run
+    /// past T/2 (to be wrapped after the step), so a step need not land
+    /// there. False where the forcing is defined on one period only (the
+    /// parabolic STE: a kink and, relative, a jump at T/2).
+    fn smooth_at_half(&self) -> bool {
+        false
+    }
     /// State (y, y′) at τ = 0 for the observed (x, x′).
     fn to_state(&self, _p: &Self::Params, x: f64, v: f64) -> (f64, f64) {
         (x, v)

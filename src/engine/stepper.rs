@@ -134,6 +134,10 @@ pub(crate) struct Batch<'a, R: Real, M: Oscillator, const N: usize> {
     pub(crate) crossed_at: [R; 4],
     /// Overshoot beyond an edge still counted as inside (see [`crate::engine::crossing`]).
     pub(crate) band: R,
+    /// The model is smooth across τ = T/2 ([`Oscillator::smooth_at_half`]):
+    /// with [`Pair::GLIDE`] the lanes step over T/2 and wrap τ after the
+    /// step instead of landing on it.
+    pub(crate) glide: bool,
     /// τ of each traced lane's next side sample (+∞: none in this half).
     pub(crate) sample_at: R,
     /// The steps holding each lane's running minimum (0) and maximum (1) of
@@ -212,6 +216,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             recall: [R::splat(f64::NAN); 4],
             pending: R::splat(f64::NAN),
             crossed_at: [R::splat(f64::NAN); 4],
+            glide: model.smooth_at_half(),
             band: match s.method.tolerances() {
                 // Far below the error a crossing makes (see crossing.rs) and
                 // above the landing's miss, which is of the order of the tolerance.
@@ -394,8 +399,14 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         } else {
             (h_try, R::none(), self.mode)
         };
+        // T/2 is only a wrap of τ for smooth forcing; traced runs sample there.
+        let glide = if P::GLIDE && !S && self.glide {
+            self.tau_end.gt(R::splat(0.0))
+        } else {
+            R::none()
+        };
         // A retake must end on its crossing, not be stretched to a landing.
-        let tr = trial(self.tau, self.tau_end, h_aim, fresh);
+        let tr = trial(self.tau, self.tau_end, h_aim, fresh & !glide);
         let aimed = aimed & !tr.land;
         let (h, t_end) = (tr.h, tr.t_end);
         let mut f = self.stage_rhs::<true>();
@@ -491,6 +502,14 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
                 self.correct_tangents(edge & !bad, &end.aux, &new, h);
             }
         }
+        if P::GLIDE && !S && self.glide {
+            let wrap = accept & glide & self.tau.ge(self.half_t);
+            if wrap.any() {
+                let period = self.half_t + self.half_t;
+                self.tau = R::select(wrap, self.tau - period, self.tau);
+                self.tau_end = R::select(wrap, zero, self.tau_end);
+            }
+        }
         let landed = accept & land & !bad;
         if (bad | landed).any() {
             self.events(landed, bad);
@@ -515,7 +534,13 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         // Inside the backlash both edges are ahead; in contact only one.
         let c1 = R::select(inner, a[0], R::select(self.mode.gt(half), a[2], a[3]));
         let c2 = R::select(inner, a[1], R::splat(f64::NAN));
-        let (d1, d2) = (c1 - self.tau, c2 - self.tau);
+        // A crossing just past a wrap of τ (see `glide`) is a period on.
+        let period = self.half_t + self.half_t;
+        let ahead = |c: R| {
+            let d = c - self.tau;
+            R::select(d.lt(zero), d + period, d)
+        };
+        let (d1, d2) = (ahead(c1), ahead(c2));
         let v1 = d1.gt(zero) & d1.lt(h_try);
         let v2 = d2.gt(zero) & d2.lt(h_try);
         let second = v2 & (!v1 | d2.lt(d1));
@@ -551,6 +576,8 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         } else {
             R::select(small, t + dt, t)
         };
+        // Phases are kept in [−T/2, T/2), where τ runs.
+        let tc = R::select(tc.ge(self.half_t), tc - (self.half_t + self.half_t), tc);
         let inner = from.abs().lt(half);
         let slot = R::select(
             inner,

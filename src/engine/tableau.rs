@@ -436,6 +436,10 @@ pub trait Pair {
     /// earlier releases bit for bit (it would save DP5 4 % of its
     /// evaluations at rtol 1e-8).
     const RECALL: bool;
+    /// Lanes with smooth forcing step over τ = T/2 instead of landing on it
+    /// (`Batch::glide` in [`crate::engine::stepper`]). Off for DP5, as
+    /// [`Self::RECALL`].
+    const GLIDE: bool;
     /// One step, as [`dp5_step`].
     fn step<R: Real, A, const N: usize>(
         f: &mut impl Stages<R, N, Aux = A>,
@@ -456,6 +460,7 @@ impl Pair for Dp5 {
     const EVALS: u64 = DP5_STAGES;
     const REFINE: bool = false;
     const RECALL: bool = false;
+    const GLIDE: bool = false;
     #[inline(always)]
     fn growth<R: Real>(err: R) -> R {
         (R::splat(-0.2) * err.ln()).exp()
@@ -477,6 +482,7 @@ impl Pair for Vern7 {
     const EVALS: u64 = VERN7_STAGES;
     const REFINE: bool = true;
     const RECALL: bool = true;
+    const GLIDE: bool = true;
     /// err^(−1/8) rather than the estimate's own err^(−1/7): three square
     /// roots and a division instead of `ln` and `exp` on the step's
     /// dependency chain, and the slightly damped response rejects fewer

@@ -280,7 +280,8 @@ impl Oscillator for Gear {
     #[inline(always)]
     fn drive<R: Real>(&self, l: &GearLanes<R>, tau: R) -> GearDrive<R> {
         let one = R::splat(1.0);
-        // One sin_cos per evaluation; |ωτ| ≤ π keeps the reduction exact.
+        // One sin_cos per evaluation; |ωτ| ≤ 3π/2 (τ runs in [−T/2, T/2), a
+        // step past T/2 at most T/4) keeps the reduction exact.
         let (s1, c1) = (l.omega * tau).sin_cos();
         let h1 = &l.h[0];
         let mut lp = one + h1.pc * c1 - h1.ps * s1;
@@ -368,6 +369,11 @@ impl Oscillator for Gear {
     fn half_jump(&self, p: &Params) -> Option<f64> {
         (self.form == Form::Relative && self.ste == Ste::Parabolic)
             .then(|| -4.0 * PI * p.a * p.omega / (p.n_p * p.n_p))
+    }
+
+    fn smooth_at_half(&self) -> bool {
+        // A sum of harmonics of ωτ; the parabolic STE is e(τ) on one period.
+        self.ste == Ste::Sine
     }
 
     fn to_state(&self, p: &Params, x: f64, v: f64) -> (f64, f64) {
