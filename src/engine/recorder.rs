@@ -214,7 +214,10 @@ mod tests {
                 let x = p[0] + t * (p[1] + t * (p[2] + t * (p[3] + t * (p[4] + t * p[5]))));
                 (min, max) = (min.min(x), max.max(x));
             }
-            assert!(lo <= min + 1e-12 && max <= hi + 1e-12, "{k}: {lo} {min} {max} {hi}");
+            assert!(
+                lo <= min + 1e-12 && max <= hi + 1e-12,
+                "{k}: {lo} {min} {max} {hi}"
+            );
             // The ends are coefficients, so the hull is never narrower than them.
             assert!(lo <= s.x.min(e.x) && hi >= s.x.max(e.x));
         }
