@@ -167,6 +167,13 @@ fn edge_of<R: Real>(from: R, to: R) -> (R, R) {
     (edge, dir)
 }
 
+/// Lanes whose `slot` (a small whole number held as f64) is `k`.
+#[inline(always)]
+fn in_slot<R: Real>(slot: R, k: usize) -> R::Mask {
+    let k = R::splat(k as f64);
+    slot.le(k) & slot.ge(k)
+}
+
 pub(crate) fn set<R: Real>(r: &mut R, i: usize, v: f64) {
     *r = r.with_lane(i, v);
 }
@@ -429,7 +436,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         } else {
             R::none()
         };
-        let (from, start) = (self.mode, (self.tau, self.jet));
+        let (from, t0, s0) = (self.mode, self.tau, self.jet);
         if S {
             self.side_samples::<true, P>(accept, t_end);
         }
@@ -442,6 +449,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             next_size::<R, P>(&tr, h_try, errn, self.rejected, landed, self.h_max);
         let retaken = accept & self.retake;
         let edge = retaken | hit;
+        let missed = aimed & accept & !hit;
         self.cross_to = R::select(hit, aim_to, self.cross_to);
         // Switching back at the same point would never end (x′ = 0 on the
         // edge): take half the step in the mode instead, then switch.
@@ -452,7 +460,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         self.switched = (self.switched & !accept) | now;
         let hn = R::select(retaken, self.h_after, hn);
         // An aimed step was cut short for the crossing, not for the error.
-        let hn = R::select(aimed & accept & !hit, suggested.min(h_try), hn);
+        let hn = R::select(missed, suggested.min(h_try), hn);
         let hn = R::select(now, h_try, hn);
         let hn = R::select(later, theta * h, hn);
         let hn = if P::RECALL {
@@ -468,17 +476,10 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         self.h = R::select(self.active, hn, self.h);
         self.rejected = self.active & !ok;
         if P::RECALL {
-            let (t0, s0) = start;
             // Where each crossing really was, and where a missed aim's will be.
             self.remember(edge, (from, self.cross_to), (t_end, &jet), h, false);
             self.remember(now, (from, exit.to), (t0, &s0), h, false);
-            self.remember(
-                aimed & accept & !hit,
-                (from, aim_to),
-                (t_end, &jet),
-                h,
-                true,
-            );
+            self.remember(missed, (from, aim_to), (t_end, &jet), h, true);
         }
         self.mode = R::select(edge, self.cross_to, self.mode);
         self.mode = R::select(now, exit.to, self.mode);
@@ -585,7 +586,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             R::select(from.gt(zero), R::splat(2.0), R::splat(3.0)),
         );
         for (k, c) in self.crossed_at.iter_mut().enumerate() {
-            let here = on & slot.le(R::splat(k as f64)) & slot.ge(R::splat(k as f64));
+            let here = on & in_slot(slot, k);
             *c = R::select(here, tc, *c);
         }
     }
@@ -609,9 +610,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let learn = full & self.pending.finite();
         if learn.any() {
             for (k, r) in self.recall.iter_mut().enumerate() {
-                let here = learn
-                    & self.pending.le(R::splat(k as f64))
-                    & self.pending.ge(R::splat(k as f64));
+                let here = learn & in_slot(self.pending, k);
                 *r = R::select(here, suggested, *r);
             }
         }
@@ -620,7 +619,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let mut guess = nan;
         if arrived.any() {
             for (k, r) in self.recall.iter().enumerate() {
-                let here = slot.le(R::splat(k as f64)) & slot.ge(R::splat(k as f64));
+                let here = in_slot(slot, k);
                 guess = R::select(here, *r, guess);
             }
         }

@@ -430,11 +430,14 @@ pub trait Pair {
     /// extremes of x on side steps, the tangents at a crossing for its
     /// interpolated time. For DP5 the interpolant is at its order.
     const REFINE: bool;
-    /// The first step after a crossing or the strobe landing is the one that
-    /// worked there last period (`Batch::recall` in
-    /// [`crate::engine::stepper`]). Off for DP5, whose results stay as in
-    /// earlier releases bit for bit (it would save DP5 4 % of its
-    /// evaluations at rtol 1e-8).
+    /// Each lane remembers the recurring places of its orbit
+    /// ([`crate::engine::stepper`]): the first step after a crossing or the
+    /// strobe landing is the one that worked there last period
+    /// (`Batch::recall`), and a step is aimed at the phase of the last
+    /// crossing (`Batch::aim`), whose impacts are then counted at the mode
+    /// switches. Off for DP5, whose results stay as in earlier releases bit
+    /// for bit (recall alone would save DP5 4 % of its evaluations at rtol
+    /// 1e-8).
     const RECALL: bool;
     /// Lanes with smooth forcing step over τ = T/2 instead of landing on it
     /// (`Batch::glide` in [`crate::engine::stepper`]). Off for DP5, as
