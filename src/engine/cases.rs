@@ -212,7 +212,11 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             set(&mut self.y[k], i, val);
         }
         let h_max = match self.s.method {
-            Method::Dp54 { .. } | Method::Vern7 { .. } => (t / 4.0).min(1.0),
+            Method::Dp54 { .. } => (t / 4.0).min(1.0),
+            // Verner's steps are bounded by the record's quadratures instead
+            // (`Pair::QUADRATURE`); T/4 keeps a step past T/2 in reach of
+            // the phase reduction.
+            Method::Vern7 { .. } => t / 4.0,
             Method::Rk4 { steps_per_period } => t / steps_per_period as f64,
         };
         set(&mut self.tau, i, 0.0);

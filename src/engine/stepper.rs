@@ -27,7 +27,7 @@ use crate::engine::recorder::{Jet, Recorder};
 use crate::engine::sample::Sampler;
 use crate::engine::settings::{Chain, Method, Settings};
 use crate::engine::state::{StageRhs, has_tangents, rhs};
-use crate::engine::tableau::{Pair, error_norm, rk4_step};
+use crate::engine::tableau::{Pair, error_norm, quadrature_norm, rk4_step};
 use crate::lanes::{Mask, Real};
 
 /// Expand `$body!(stepper, Pair)` for the run's stepper (`step_cross` where
@@ -347,8 +347,7 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
                 // Tangents are error-controlled too: they are only C¹ where x crosses
                 // the backlash edge, and leaving them out costs the exponents
                 // (and, through coarser steps there, x_min/x_max) 2–3 digits.
-                let m = N - 2;
-                let errn = error_norm(&end.err, &self.y, &end.y, m, R::splat(rtol), R::splat(atol));
+                let errn = self.error::<P>(&end.err, &end.y, h, end.aux.x, rtol, atol);
                 (end, errn)
             }
             None => (
@@ -418,14 +417,13 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let (h, t_end) = (tr.h, tr.t_end);
         let mut f = self.stage_rhs::<true>();
         let end = P::step(&mut f, self.tau, h, t_end, &self.y, &self.k1);
-        let m = N - 2;
-        let errn = error_norm(&end.err, &self.y, &end.y, m, R::splat(rtol), R::splat(atol));
-        let ok = accepted(errn, self.active);
         let jet = Jet {
             x: end.aux.x,
             v: end.aux.xd,
             a: end.aux.xdd,
         };
+        let errn = self.error::<P>(&end.err, &end.y, h, jet.x, rtol, atol);
+        let ok = accepted(errn, self.active);
         // A retake ends on its edge by construction: only fresh trials are tested.
         let exit = locate_exit(ok & !self.retake, h, &self.jet, &jet, self.mode, self.band);
         let accept = ok & !exit.mask;
@@ -549,6 +547,27 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let to = R::select(second, -one, R::select(inner, one, zero));
         let dt = R::select(second, d2, d1);
         (R::select(aimed, dt, h_try), aimed, to)
+    }
+
+    /// The error norm of a trial step of size `h` to `yn` (x = `x1` there)
+    /// with error estimate `err`: the solution's components; for a pair
+    /// with [`Pair::QUADRATURE`] in the recording lanes also the record's
+    /// quadratures ([`quadrature_norm`]), against the largest |x| of the
+    /// record so far and of the step's ends (not the ends alone: x may pass
+    /// through 0 there).
+    #[inline(always)]
+    fn error<P: Pair>(&self, err: &[R; N], yn: &[R; N], h: R, x1: R, rtol: f64, atol: f64) -> R {
+        let (rtol, atol) = (R::splat(rtol), R::splat(atol));
+        let errn = error_norm(err, &self.y, yn, N - 2, rtol, atol);
+        if P::QUADRATURE && self.rec.any() {
+            let r = &self.recorder;
+            let ax = r.x_min.abs().max(r.x_max.abs());
+            let ax = ax.max(self.jet.x.abs()).max(x1.abs());
+            let q = quadrature_norm(err, h, ax, rtol, atol);
+            R::select(self.rec, errn.max(q), errn)
+        } else {
+            errn
+        }
     }
 
     /// Remember in the lanes of `on`, which leave mode `from` for `to`, the

@@ -443,6 +443,11 @@ pub trait Pair {
     /// (`Batch::glide` in [`crate::engine::stepper`]). Off for DP5, as
     /// [`Self::RECALL`].
     const GLIDE: bool;
+    /// The record's quadratures (∫x, ∫x²) are error-controlled in the
+    /// recording lanes ([`quadrature_norm`]), so a step is bounded by what
+    /// x² needs rather than by a fixed h ≤ 1. Off for DP5, as
+    /// [`Self::RECALL`].
+    const QUADRATURE: bool;
     /// One step, as [`dp5_step`].
     fn step<R: Real, A, const N: usize>(
         f: &mut impl Stages<R, N, Aux = A>,
@@ -464,6 +469,7 @@ impl Pair for Dp5 {
     const REFINE: bool = false;
     const RECALL: bool = false;
     const GLIDE: bool = false;
+    const QUADRATURE: bool = false;
     #[inline(always)]
     fn growth<R: Real>(err: R) -> R {
         (R::splat(-0.2) * err.ln()).exp()
@@ -486,6 +492,7 @@ impl Pair for Vern7 {
     const REFINE: bool = true;
     const RECALL: bool = true;
     const GLIDE: bool = true;
+    const QUADRATURE: bool = true;
     /// err^(−1/8) rather than the estimate's own err^(−1/7): three square
     /// roots and a division instead of `ln` and `exp` on the step's
     /// dependency chain, and the slightly damped response rejects fewer
@@ -526,6 +533,20 @@ pub fn error_norm<R: Real, const N: usize>(
         s = q.mul_add(q, s);
     }
     (s * R::splat(1.0 / m as f64)).sqrt()
+}
+
+/// The error norm of the quadratures ∫(x − c) and ∫(x − c)² (the last two
+/// components of `err`) over a step of size `h`, per unit of time against
+/// `ax`, the size of x (and `ax`² that of x²): errors that stay under it
+/// add up over a record to at most the tolerance's share of ∫|x| and ∫x².
+/// The quadratures do not feed back into the solution, so only this norm
+/// sees their error; x² oscillates at twice x's frequency, and a step that
+/// x alone allows loses digits of x_rms.
+#[inline(always)]
+pub fn quadrature_norm<R: Real, const N: usize>(err: &[R; N], h: R, ax: R, rtol: R, atol: R) -> R {
+    let e1 = err[N - 2] / (h * rtol.mul_add(ax, atol));
+    let e2 = err[N - 1] / (h * rtol.mul_add(ax * ax, atol));
+    e1.abs().max(e2.abs())
 }
 
 /// The next step size from an error norm and the pair's growth factor
