@@ -463,3 +463,25 @@ fn unconverged_cases_extend_their_record_and_say_why_they_stay_so() {
     );
     assert_eq!(a[2].reason, None);
 }
+
+/// Verner's steps are bounded by the record's quadratures, not by h ≤ 1:
+/// x² oscillates at twice x's frequency, so without their error control a
+/// single-sided impacting case (ω ≈ 1, where T/4 > 1) loses x_rms digits
+/// the strobe state keeps (20× at rtol 1e-5 when it was tried).
+#[test]
+fn vern7_x_rms_follows_the_tolerance_with_long_steps() {
+    let p = params("paper", &[("omega", 1.0048), ("f_p", 0.5)]);
+    let run = |method| {
+        let s = Settings {
+            method,
+            lyapunov: false,
+            ..settings(200, 50)
+        };
+        run_rel::<Wide>(&s, &[single(0, p.clone(), None)], 1).remove(0)
+    };
+    let exact = run(dp5(1e-12));
+    assert_eq!(exact.regime, Regime::SingleSided, "the impacting case");
+    let v = run(vern7(1e-5));
+    let e = rel_err(v.x_rms, exact.x_rms);
+    assert!(e < 2e-6, "x_rms error {e:e} at rtol 1e-5");
+}
