@@ -344,9 +344,6 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         let (end, errn) = match tol {
             Some((rtol, atol)) => {
                 let end = P::step(&mut f, self.tau, h, t_end, &self.y, &self.k1);
-                // Tangents are error-controlled too: they are only C¹ where x crosses
-                // the backlash edge, and leaving them out costs the exponents
-                // (and, through coarser steps there, x_min/x_max) 2–3 digits.
                 let errn = self.error::<P>(&end.err, &end.y, h, end.aux.x, rtol, atol);
                 (end, errn)
             }
@@ -558,6 +555,9 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
     #[inline(always)]
     fn error<P: Pair>(&self, err: &[R; N], yn: &[R; N], h: R, x1: R, rtol: f64, atol: f64) -> R {
         let (rtol, atol) = (R::splat(rtol), R::splat(atol));
+        // Tangents are error-controlled too: they are only C¹ where x crosses
+        // the backlash edge, and leaving them out costs the exponents
+        // (and, through coarser steps there, x_min/x_max) 2–3 digits.
         let errn = error_norm(err, &self.y, yn, N - 2, rtol, atol);
         if P::QUADRATURE && self.rec.any() {
             let r = &self.recorder;
