@@ -248,8 +248,10 @@ pub fn sin_any<R: Real>(x: R) -> R {
 /// the quadrant kept in floating point. `wide` converts the quadrant to an
 /// integer vector, which without AVX-512DQ is four scalar conversions per
 /// call: one sin_cos per right-hand-side evaluation made that 5 % of a scan.
-/// Every finite argument below 2⁵³ in size gets `wide`'s result bit for bit
-/// (`tests::sin_cos_is_wides_bit_for_bit`).
+/// Every finite argument below 2⁵³ in size gets `wide`'s result bit for bit,
+/// a non-finite one NaN (`tests::sin_cos_is_wides_bit_for_bit`); `wide`'s
+/// branch for arguments beyond 2⁵⁵ is left out (2.5 % of a Verner run's
+/// instructions; callers reduce their arguments).
 macro_rules! wide_sin_cos {
     ($t:ident, $x:expr) => {{
         use wide::$t as W;
@@ -301,11 +303,9 @@ macro_rules! wide_sin_cos {
         let x2 = x * x;
         let s = (x * x2).mul_add(poly(x2, SIN), x);
         let c = (x2 * x2).mul_add(poly(x2, COS), x2.mul_neg_add(W::splat(0.5), W::splat(1.0)));
-        // The quadrant y mod 4, exact while y < 2⁵³.
+        // The quadrant y mod 4, exact while y < 2⁵³. `wide`'s (0, 1) for
+        // |x| > 2⁵⁵ is left out: arguments come reduced to about a period.
         let q = y - W::splat(4.0) * (y * W::splat(0.25)).floor();
-        let overflow = y.simd_gt(W::splat(36028797018963968.0)) & xa.is_finite();
-        let s = overflow.select(W::splat(0.0), s);
-        let c = overflow.select(W::splat(1.0), c);
         let (q1, q2, q3) = (
             q.simd_eq(W::splat(1.0)),
             q.simd_eq(W::splat(2.0)),
@@ -315,11 +315,8 @@ macro_rules! wide_sin_cos {
         let sign = W::splat(-0.0);
         let sin = swap.select(c, s) ^ (((q2 | q3) & sign) ^ (v & sign));
         let cos = swap.select(s, c) ^ ((q1 | q2) & sign);
-        let finite = v.is_finite();
-        (
-            finite.select(sin, W::splat(f64::NAN)),
-            finite.select(cos, W::splat(f64::NAN)),
-        )
+        // A non-finite argument is NaN through the reduction already.
+        (sin, cos)
     }};
 }
 
@@ -521,6 +518,16 @@ mod tests {
             let (ours4, theirs4) = (Real::sin_cos(w4), wide::f64x4::sin_cos(w4));
             for i in 0..8 {
                 let x = w8.lane(i);
+                if !x.is_finite() {
+                    // NaN either way, if not with `wide`'s bits.
+                    for r in [ours.0, ours.1, theirs.0, theirs.1] {
+                        assert!(r.lane(i).is_nan(), "sin_cos({x})");
+                    }
+                    if i < 4 {
+                        assert!(ours4.0.lane(i).is_nan() && ours4.1.lane(i).is_nan());
+                    }
+                    continue;
+                }
                 if x.abs() >= 2f64.powi(53) {
                     continue;
                 }
