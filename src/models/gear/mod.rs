@@ -144,7 +144,9 @@ impl Gear {
         match self.form {
             Form::Relative => {
                 let (fx, dfx) = dz(y);
-                let acc = f - edd - d * v - kk * fx;
+                // `f` holds f − e″ here ([`Oscillator::drive`]): the same
+                // operations, in the same order, as f − e″ − d·v − kk·fx.
+                let acc = f - d * v - kk * fx;
                 Eval {
                     acc,
                     dacc_dy: -kk * dfx,
@@ -173,7 +175,8 @@ impl Gear {
 
 /// The time-only part of the gear's right-hand side ([`Oscillator::drive`]):
 /// the STE e, e′, e″, the damping 2ξΛ, the stiffness term Λk/(1+η) and the
-/// load term.
+/// load term. In the relative form only the last three: the load term less
+/// e″, with e, e′, e″ zero.
 #[derive(Clone, Copy, Debug)]
 pub struct GearDrive<R> {
     e: R,
@@ -280,6 +283,10 @@ impl Oscillator for Gear {
     #[inline(always)]
     fn drive<R: Real>(&self, l: &GearLanes<R>, tau: R) -> GearDrive<R> {
         let one = R::splat(1.0);
+        let zero = R::splat(0.0);
+        // The relative form needs e″ only (folded into the load term), not
+        // e and e′: a third fewer operations.
+        let rel = self.form == Form::Relative;
         // One sin_cos per evaluation; |ωτ| ≤ 3π/2 (τ runs in [−T/2, T/2), a
         // step past T/2 at most T/4) keeps the reduction exact.
         let (s1, c1) = (l.omega * tau).sin_cos();
@@ -289,7 +296,7 @@ impl Oscillator for Gear {
         let mut k = one + h1.kc * c1 - h1.ks * s1;
         // Sine STE sums: Σ A cos(jθ+φ), Σ j A sin(jθ+φ), Σ j² A cos(jθ+φ).
         let mut osc = h1.ec * c1 - h1.es * s1;
-        let mut sin_sum = h1.ec * s1 + h1.es * c1;
+        let mut sin_sum = if rel { zero } else { h1.ec * s1 + h1.es * c1 };
         let mut cos2_sum = osc;
         if self.harmonics > 1 {
             // cos jθ, sin jθ by the Chebyshev recurrence, no trigonometry.
@@ -305,31 +312,49 @@ impl Oscillator for Gear {
                     let jj = R::splat((j + 1) as f64);
                     let o = h.ec * c - h.es * s;
                     osc += o;
-                    sin_sum += jj * (h.ec * s + h.es * c);
+                    if !rel {
+                        sin_sum += jj * (h.ec * s + h.es * c);
+                    }
                     cos2_sum += jj * jj * o;
                 }
             }
         }
-        let (e, ed, edd) = match self.ste {
+        let lam = lp.mul_add(lp, l.eta * lg * lg);
+        let d = l.two_xi * lam;
+        let kk = lam * k * l.inv_1p_eta;
+        let f = l.f_p * l.eta.mul_add(lg, lp);
+        let edd = match self.ste {
+            Ste::Parabolic => {
+                let two_na_w = R::splat(2.0) * l.neg_a * l.w_np;
+                two_na_w * l.w_np
+            }
+            Ste::Sine => -(l.omega * l.omega * cos2_sum),
+        };
+        if rel {
+            return GearDrive {
+                e: zero,
+                ed: zero,
+                edd: zero,
+                d,
+                kk,
+                f: f - edd,
+            };
+        }
+        let (e, ed) = match self.ste {
             Ste::Parabolic => {
                 let s = l.w_np * tau;
                 let two_na_w = R::splat(2.0) * l.neg_a * l.w_np;
-                (l.neg_a * s * s, two_na_w * s, two_na_w * l.w_np)
+                (l.neg_a * s * s, two_na_w * s)
             }
-            Ste::Sine => (
-                l.e_0 + osc,
-                -(l.omega * sin_sum),
-                -(l.omega * l.omega * cos2_sum),
-            ),
+            Ste::Sine => (l.e_0 + osc, -(l.omega * sin_sum)),
         };
-        let lam = lp.mul_add(lp, l.eta * lg * lg);
         GearDrive {
             e,
             ed,
             edd,
-            d: l.two_xi * lam,
-            kk: lam * k * l.inv_1p_eta,
-            f: l.f_p * l.eta.mul_add(lg, lp),
+            d,
+            kk,
+            f,
         }
     }
 
