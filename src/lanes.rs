@@ -250,7 +250,7 @@ pub fn sin_any<R: Real>(x: R) -> R {
 /// call: one sin_cos per right-hand-side evaluation made that 5 % of a scan.
 /// Every finite argument below 2⁵³ in size gets `wide`'s result bit for bit,
 /// a non-finite one NaN (`tests::sin_cos_is_wides_bit_for_bit`); `wide`'s
-/// branch for arguments beyond 2⁵⁵ is left out (2.5 % of a Verner run's
+/// branch for arguments beyond 2⁵⁵ is left out (7 % of a Verner run's
 /// instructions; callers reduce their arguments).
 macro_rules! wide_sin_cos {
     ($t:ident, $x:expr) => {{
@@ -303,8 +303,7 @@ macro_rules! wide_sin_cos {
         let x2 = x * x;
         let s = (x * x2).mul_add(poly(x2, SIN), x);
         let c = (x2 * x2).mul_add(poly(x2, COS), x2.mul_neg_add(W::splat(0.5), W::splat(1.0)));
-        // The quadrant y mod 4, exact while y < 2⁵³. `wide`'s (0, 1) for
-        // |x| > 2⁵⁵ is left out: arguments come reduced to about a period.
+        // The quadrant y mod 4, exact while y < 2⁵³.
         let q = y - W::splat(4.0) * (y * W::splat(0.25)).floor();
         let (q1, q2, q3) = (
             q.simd_eq(W::splat(1.0)),

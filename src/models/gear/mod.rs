@@ -90,6 +90,8 @@ pub struct GearLanes<R> {
     pub neg_a: R,
     /// ω / N_p: s = (ω/N_p) τ.
     pub w_np: R,
+    /// 2·(−a)·ω/N_p: e′ per unit s and, times ω/N_p, the parabolic e″.
+    pub two_na_w: R,
     /// Harmonic 1, then 2, 3, … (Chebyshev recurrence on cos θ, sin θ).
     pub h: Vec<HarmLanes<R>>,
 }
@@ -219,6 +221,7 @@ impl Oscillator for Gear {
             e_0: z,
             neg_a: z,
             w_np: z,
+            two_na_w: z,
             h: vec![
                 HarmLanes {
                     pc: z,
@@ -250,6 +253,7 @@ impl Oscillator for Gear {
         set(&mut l.e_0, p.e_0);
         set(&mut l.neg_a, -p.a);
         set(&mut l.w_np, p.omega / p.n_p);
+        set(&mut l.two_na_w, 2.0 * -p.a * (p.omega / p.n_p));
         for (j, h) in l.h.iter_mut().enumerate() {
             let get = |v: &Vec<Harmonic>| v.get(j).copied().unwrap_or_default();
             let split = |h: Harmonic| (h.amp * h.phase.cos(), h.amp * h.phase.sin());
@@ -285,7 +289,7 @@ impl Oscillator for Gear {
         let one = R::splat(1.0);
         let zero = R::splat(0.0);
         // The relative form needs e″ only (folded into the load term), not
-        // e and e′: a third fewer operations.
+        // e and e′ (nor the sums behind e′).
         let rel = self.form == Form::Relative;
         // One sin_cos per evaluation; |ωτ| ≤ 3π/2 (τ runs in [−T/2, T/2), a
         // step past T/2 at most T/4) keeps the reduction exact.
@@ -323,11 +327,10 @@ impl Oscillator for Gear {
         let d = l.two_xi * lam;
         let kk = lam * k * l.inv_1p_eta;
         let f = l.f_p * l.eta.mul_add(lg, lp);
+        // e″ before the return and e, e′ after it: with one match for all
+        // three the compiler kept e and e′ (4 % more instructions).
         let edd = match self.ste {
-            Ste::Parabolic => {
-                let two_na_w = R::splat(2.0) * l.neg_a * l.w_np;
-                two_na_w * l.w_np
-            }
+            Ste::Parabolic => l.two_na_w * l.w_np,
             Ste::Sine => -(l.omega * l.omega * cos2_sum),
         };
         if rel {
@@ -343,8 +346,7 @@ impl Oscillator for Gear {
         let (e, ed) = match self.ste {
             Ste::Parabolic => {
                 let s = l.w_np * tau;
-                let two_na_w = R::splat(2.0) * l.neg_a * l.w_np;
-                (l.neg_a * s * s, two_na_w * s)
+                (l.neg_a * s * s, l.two_na_w * s)
             }
             Ste::Sine => (l.e_0 + osc, -(l.omega * sin_sum)),
         };
