@@ -8,9 +8,11 @@ Cases: a grid of the `paper` preset (relative form, sine STE) over
 Tools, each at rtol = atol over a range of tolerances:
 
   * gearscan (`gearscan grid`, whole CLI run timed, Parquet read back):
-    plain DP5 (`--integrator dp54 --crossings off`), crossing-aware DP5 (the
-    default) and, when `gearscan grid --help` lists them, `--integrator vern7`
-    and `--integrator auto`;
+    plain DP5 (`--integrator dp54 --crossings off`), crossing-aware DP5
+    (`--integrator dp54`) and, when `gearscan grid --help` lists them, `--integrator vern7`
+    and `--integrator auto` (the default: early transient coarser, see
+    `--coarse-transient`; the Vern7 row runs the whole transient at rtol
+    where the binary has that flag, so the two rows show what it saves);
   * Boost.Odeint's controlled runge_kutta_dopri5 and runge_kutta_fehlberg78
     and its bulirsch_stoer (scripts/peers/gear_odeint.cpp --stepper, Odeint's
     error norm, OpenMP over cases), built as bench_peers.py builds it;
@@ -76,7 +78,10 @@ def decades(hi, lo, per=1):
 GEARSCAN = [
     ("gearscan DP5 plain", ["--integrator", "dp54", "--crossings", "off"], "dp54"),
     ("gearscan DP5 crossing-aware", ["--integrator", "dp54"], "dp54"),
-    ("gearscan Vern7", ["--integrator", "vern7"], "vern7"),
+    # The pair alone: the whole transient at rtol (`auto` runs its early part
+    # coarser where the binary has --coarse-transient).
+    ("gearscan Vern7", ["--integrator", "vern7", "--coarse-transient", "off"], "vern7+coarse"),
+    ("gearscan Vern7", ["--integrator", "vern7"], "vern7-coarse"),
     ("gearscan auto", ["--integrator", "auto"], "auto"),
 ]
 # gearscan's default: `auto` where the binary has it, else crossing-aware DP5
@@ -87,6 +92,7 @@ def tool_list(a, integrators):
     """(name, kind, spec, tolerances) of every tool this run compares."""
     half = decades(4, 11, 2)
     tools = [(name, "gearscan", flags, half) for name, flags, need in GEARSCAN if need in integrators]
+    assert len({t[0] for t in tools}) == len(tools), "one row per name"
     # Fewer points where a run is dear or its error stops falling: fehlberg78's
     # error stalls near 1e-5 (its error estimate looks only at a step's ends,
     # so a backlash kink inside a step goes unseen); Bulirsch–Stoer's 1e-12
@@ -107,7 +113,8 @@ def tool_list(a, integrators):
 
 
 def integrators(exe):
-    """The values of `gearscan grid --integrator` that this binary lists."""
+    """The values of `gearscan grid --integrator` that this binary lists, and
+    for each pair p "p+coarse" or "p-coarse": whether it has --coarse-transient."""
     r = subprocess.run([str(exe), "grid", "--help"], capture_output=True, text=True)
     if r.returncode != 0:
         sys.exit(f"{exe} grid --help failed ({r.returncode}): {r.stderr}")
@@ -125,7 +132,8 @@ def integrators(exe):
             m = re.search(r"\[possible values: ([^\]]*)\]", text)
             if m:
                 vals |= {v.strip() for v in m.group(1).split(",")}
-            return vals
+            coarse = "+coarse" if "--coarse-transient" in r.stdout else "-coarse"
+            return vals | {v + coarse for v in vals}
     sys.exit(f"{exe} grid --help does not list --integrator")
 
 

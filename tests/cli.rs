@@ -375,6 +375,12 @@ fn bad_input_is_refused_with_one_line() {
         vec!["point", "--rtol", "0"],
         vec!["point", "--integrator", "rk4", "--steps-per-period", "7"],
         vec!["point", "--x0", "nan"],
+        vec!["point", "--coarse-transient", "loose"],
+        vec!["point", "--coarse-transient", "0"],
+        vec!["point", "--coarse-transient", "nan"],
+        vec!["point", "--coarse-transient", "2"],
+        vec!["point", "--settle", "-1"],
+        vec!["point", "--settle", "20000000"],
         vec!["point", "--omega", "abc"],
         vec!["grid", "--omega", "0.1:0.5:0", "--out", &out],
         vec!["grid", "--omega", "0.5:0.1:3", "--out", &out],
@@ -461,6 +467,14 @@ fn bad_input_is_refused_with_one_line() {
         vec!["sweep", "--omega", "0.5:0.6:3", "--starts", "many"],
         vec!["sweep", "--omega", "0.5:0.6:3", "--starts", "100000"],
         vec!["scan", &toml("bad7.toml", "starts = -2\n")],
+        vec![
+            "scan",
+            &toml("bad8.toml", "[integration]\ncoarse_transient = \"soon\"\n"),
+        ],
+        vec![
+            "scan",
+            &toml("bad9.toml", "[integration]\ncoarse_transient = -1e-5\n"),
+        ],
         vec![
             "grid",
             "--omega",

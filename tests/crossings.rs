@@ -1,7 +1,7 @@
 //! Crossing-aware DP5 (`Settings::crossings`) against plain DP5: the same
 //! steady states, the same invariants, fewer right-hand-side evaluations.
 
-use gearscan::engine::batch::Settings;
+use gearscan::engine::batch::{Coarse, Settings};
 use gearscan::engine::record::{Class, Status};
 use gearscan::lanes::{Wide, Wide4, Wide8};
 use gearscan::models::gear::{Form, Params, Ste};
@@ -19,9 +19,13 @@ const P14_START: (f64, f64) = (4.636967379971049, 1.4554364852539672);
 const P15_START: (f64, f64) = (-0.42387742013079865, 0.30587175083193024);
 const P21_START: (f64, f64) = (7.74898469456857, 0.8012905486962826);
 
+// Both with the whole transient at the tolerance: a coarse early transient
+// leaves each integrator its own small offset of the tangents' direction,
+// which on orbits with λ₁ ≈ λ₂ moves 20-period exponents by ~1e-6.
 fn crossing(s: Settings) -> Settings {
     Settings {
         crossings: true,
+        coarse: Coarse::Off,
         ..s
     }
 }
@@ -29,6 +33,7 @@ fn crossing(s: Settings) -> Settings {
 fn plain(s: Settings) -> Settings {
     Settings {
         crossings: false,
+        coarse: Coarse::Off,
         ..s
     }
 }

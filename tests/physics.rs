@@ -485,3 +485,67 @@ fn vern7_x_rms_follows_the_tolerance_with_long_steps() {
     let e = rel_err(v.x_rms, exact.x_rms);
     assert!(e < 2e-6, "x_rms error {e:e} at rtol 1e-5");
 }
+
+/// The coarse transient (`Settings::coarse`) changes what it should and
+/// nothing else: on periodic cases the record agrees with a run whose whole
+/// transient is at rtol to far better than the tolerance of the coarse part,
+/// with at least a fifth fewer steps; a transient no longer than the settle
+/// periods runs at rtol throughout, bit for bit.
+#[test]
+fn a_coarse_transient_keeps_the_record_and_saves_steps() {
+    use gearscan::engine::batch::Coarse;
+    let chains: Vec<_> = [0.3, 0.55, 0.8, 1.1, 1.4, 1.8]
+        .iter()
+        .enumerate()
+        .map(|(i, &omega)| single(i as u64, params("paper", &[("omega", omega)]), None))
+        .collect();
+    let at = |coarse, transient| Settings {
+        method: Method::Vern7 {
+            rtol: 1e-8,
+            atol: 1e-8,
+        },
+        lyapunov: false,
+        coarse,
+        ..settings(transient, 50)
+    };
+    let full = run_rel::<Wide>(&at(Coarse::Off, 200), &chains, 1);
+    let coarse = run_rel::<Wide>(&at(Coarse::Auto, 200), &chains, 1);
+    let mut periodic = 0;
+    for (a, b) in full.iter().zip(&coarse) {
+        if a.class == Class::Periodic {
+            periodic += 1;
+            let w = format!("ω = {}", a.params.omega);
+            assert_eq!(
+                (a.class, a.period, a.regime),
+                (b.class, b.period, b.regime),
+                "{w}"
+            );
+            let scale = a.x_max.abs().max(a.x_min.abs()).max(1.0);
+            let mut pairs = vec![(a.x_rms, b.x_rms), (a.x_end, b.x_end), (a.v_end, b.v_end)];
+            pairs.extend(
+                a.strobe
+                    .iter()
+                    .zip(&b.strobe)
+                    .flat_map(|(p, q)| [(p.0, q.0), (p.1, q.1)]),
+            );
+            for (x, y) in pairs {
+                assert!((x - y).abs() <= 1e-7 * scale, "{w}: {x} vs {y}");
+            }
+        }
+    }
+    assert!(periodic >= 4, "{periodic} periodic cases");
+    let steps = |r: &[Record]| r.iter().map(|c| c.steps).sum::<u64>() as f64;
+    let (sf, sc) = (steps(&full), steps(&coarse));
+    assert!(sc < 0.8 * sf, "steps {sc} coarse vs {sf} full");
+    // Transient = settle: the early part is empty.
+    let short = Settings {
+        settle: 60,
+        ..at(Coarse::Auto, 60)
+    };
+    let off = at(Coarse::Off, 60);
+    crate::common::assert_all_bitwise(
+        &run_rel::<Wide>(&short, &chains, 1),
+        &run_rel::<Wide>(&off, &chains, 1),
+        "transient within the settle periods",
+    );
+}

@@ -25,8 +25,10 @@ const ADDED: [(&str, &str); 3] = [
 ];
 
 /// The integrator of the reference runs: DP5 was the default then (now
-/// `auto`, which picks Verner 7(6) at these tolerances).
-const THEN: [&str; 2] = ["--integrator", "dp54"];
+/// `auto`, which picks Verner 7(6) at these tolerances), and the whole
+/// transient ran at the tolerance (now its early part runs looser). `off`
+/// is left out of scenario.json, so the fingerprints stay the reference's.
+const THEN: [&str; 4] = ["--integrator", "dp54", "--coarse-transient", "off"];
 
 /// Drop `settings.extend` from a scenario's JSON: the reference predates
 /// extended records, so its gear runs are repeated with `--extend 0` (the

@@ -157,6 +157,15 @@ pub struct CaseArgs {
     /// [default: 4].
     #[arg(long)]
     pub extend: Option<u32>,
+    /// Tolerance of the transient but its last --settle periods: `auto`
+    /// (1000 × rtol, at most 1e-4 for vern7, 1e-5 for dp54), `off` (rtol) or a value (rtol and atol
+    /// scaled alike) [default: auto].
+    #[arg(long, value_name = "auto|off|TOL")]
+    pub coarse_transient: Option<String>,
+    /// Transient periods before the record at the full tolerance
+    /// [default: 30].
+    #[arg(long)]
+    pub settle: Option<u32>,
     /// Worker threads (0: all cores).
     #[arg(long, default_value_t = 0, value_parser = threads)]
     pub threads: usize,

@@ -2,7 +2,7 @@
 //! ([`AnyScenario`]), and every command's flags are applied to the typed
 //! [`Scenario`] of that model.
 
-use gearscan::engine::batch::{Method, Periods};
+use gearscan::engine::batch::{Coarse, Method, Periods};
 use gearscan::error::{Error, Result};
 use gearscan::io::scenario_file;
 use gearscan::models::duffing::DuffingParams;
@@ -198,6 +198,16 @@ impl CaseArgs {
         }
         if let Some(e) = self.extend {
             s.settings.extend = e;
+        }
+        if let Some(c) = &self.coarse_transient {
+            s.settings.coarse = Coarse::parse(c).ok_or_else(|| Error::Parse {
+                name: "--coarse-transient".into(),
+                text: c.clone(),
+                why: "expected `auto`, `off` or a tolerance".into(),
+            })?;
+        }
+        if let Some(n) = self.settle {
+            s.settings.settle = n;
         }
         if self.x0.is_some() || self.v0.is_some() {
             let rest = jobs::model(s).rest(&s.params);

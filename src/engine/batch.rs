@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use crate::engine::oscillator::Oscillator;
 use crate::engine::record::CaseRecord;
-pub use crate::engine::settings::{Chain, Method, Periods, Settings};
+pub use crate::engine::settings::{Chain, Coarse, Method, Periods, Settings};
 use crate::engine::state::{WITH_TANGENTS, WITHOUT_TANGENTS};
 use crate::engine::stepper::{Batch, with_pair};
 use crate::lanes::{Mask, Real, Wide};

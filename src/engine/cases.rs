@@ -115,6 +115,9 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
         } else if slot.period == slot.n_t {
             self.start_record(i, x);
             return true;
+        } else if slot.period + self.s.settle >= slot.n_t {
+            // Settle at the method's tolerance from here.
+            self.coarse = R::mask_with(self.coarse, i, false);
         }
         dirty
     }
@@ -132,6 +135,7 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
         slot.sums.clear();
         slot.lyap = [0.0; 2];
         self.rec = R::mask_with(self.rec, i, true);
+        self.coarse = R::mask_with(self.coarse, i, false);
         set(&mut self.shift, i, x);
         set(&mut self.y[N - 2], i, 0.0);
         set(&mut self.y[N - 1], i, 0.0);
@@ -185,6 +189,7 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
     pub(crate) fn idle(&mut self, i: usize) {
         self.active = R::mask_with(self.active, i, false);
         self.rec = R::mask_with(self.rec, i, false);
+        self.coarse = R::mask_with(self.coarse, i, false);
         set(&mut self.h, i, 0.0);
         set(&mut self.tau_end, i, self.tau.lane(i));
         set(&mut self.sample_at, i, f64::INFINITY);
@@ -238,6 +243,7 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
         }
         self.active = R::mask_with(self.active, i, true);
         self.rec = R::mask_with(self.rec, i, false);
+        self.coarse = R::mask_with(self.coarse, i, false);
         self.rejected = R::mask_with(self.rejected, i, false);
         let (n_t, n_s) = self.s.periods(omega);
         let slot = &mut self.slots[i];
@@ -259,6 +265,8 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             sampler: None,
         };
         set(&mut self.sample_at, i, f64::INFINITY);
+        let coarse = n_t > self.s.settle && self.s.coarse_factor() > 1.0;
+        self.coarse = R::mask_with(self.coarse, i, coarse);
         if n_t == 0 {
             self.start_record(i, x);
         }

@@ -107,6 +107,81 @@ pub struct Settings {
     /// unconverged (0: never). Needs the Lyapunov exponents.
     #[serde(default = "default_extend", skip_serializing_if = "is_default_extend")]
     pub extend: u32,
+    /// The early transient's tolerance: every transient period but the last
+    /// [`Settings::settle`] runs at it. The transient only has to reach the
+    /// attractor; what it leaves of its larger error decays over the settle
+    /// periods, at the method's tolerance, before the record starts.
+    /// Scenarios from before this setting read as [`Coarse::Off`], and
+    /// `Off` is left out of scenario.json, so their fingerprints hold.
+    #[serde(default = "coarse_off", skip_serializing_if = "is_off")]
+    pub coarse: Coarse,
+    /// Transient periods before the record at the method's own tolerance
+    /// (see [`Settings::coarse`]).
+    #[serde(default = "default_settle", skip_serializing_if = "is_default_settle")]
+    pub settle: u32,
+}
+
+/// The tolerance of the early transient ([`Settings::coarse`]).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Coarse {
+    /// The whole transient at the method's tolerance.
+    Off,
+    /// `min(COARSE_RATIO · rtol, m)`, where that is looser than rtol; m is
+    /// [`COARSE_MAX_VERN7`] or [`COARSE_MAX_DP54`] by the pair.
+    Auto,
+    /// This relative tolerance, where looser than the method's.
+    #[serde(untagged)]
+    Tol(f64),
+}
+
+impl Coarse {
+    /// `auto`, `off` or a tolerance, as `--coarse-transient` and scenario
+    /// files give it (the value is checked with the scenario).
+    pub fn parse(text: &str) -> Option<Coarse> {
+        match text.trim() {
+            "auto" => Some(Coarse::Auto),
+            "off" => Some(Coarse::Off),
+            t => t.parse().ok().map(Coarse::Tol),
+        }
+    }
+
+    /// The text [`Coarse::parse`] reads back.
+    pub fn text(&self) -> String {
+        match self {
+            Coarse::Auto => "auto".into(),
+            Coarse::Off => "off".into(),
+            Coarse::Tol(t) => format!("{t:e}"),
+        }
+    }
+}
+
+/// [`Coarse::Auto`]: the early transient at this many times rtol…
+pub const COARSE_RATIO: f64 = 1e3;
+/// …but no looser than this for Verner 7(6), the tolerance at which its
+/// error on the work–precision grid (2e-5) nears the period test's 1e-5.
+/// Looser, cases that settle slowly are still settling when the record
+/// starts and come out aperiodic (docs/PERFORMANCE.md, section 15).
+pub const COARSE_MAX_VERN7: f64 = 1e-4;
+/// [`COARSE_MAX_VERN7`] for DP5(4), whose error there is 4e-5 at 1e-5.
+pub const COARSE_MAX_DP54: f64 = 1e-5;
+/// [`Settings::settle`] by default.
+pub const SETTLE: u32 = 30;
+
+fn coarse_off() -> Coarse {
+    Coarse::Off
+}
+
+fn default_settle() -> u32 {
+    SETTLE
+}
+
+fn is_off(c: &Coarse) -> bool {
+    *c == Coarse::Off
+}
+
+fn is_default_settle(n: &u32) -> bool {
+    *n == SETTLE
 }
 
 /// [`Settings::extend`] by default: up to 4 more records (400 periods at
@@ -138,11 +213,29 @@ impl Default for Settings {
             max_steps: 50_000_000,
             crossings: true,
             extend: EXTEND,
+            coarse: Coarse::Auto,
+            settle: SETTLE,
         }
     }
 }
 
 impl Settings {
+    /// The factor (≥ 1) by which the early transient's rtol and atol exceed
+    /// the method's ([`Settings::coarse`]); 1 for fixed steps.
+    pub fn coarse_factor(&self) -> f64 {
+        let (rtol, most) = match self.method {
+            Method::Dp54 { rtol, .. } => (rtol, COARSE_MAX_DP54),
+            Method::Vern7 { rtol, .. } => (rtol, COARSE_MAX_VERN7),
+            Method::Rk4 { .. } => return 1.0,
+        };
+        let tol = match self.coarse {
+            Coarse::Off => return 1.0,
+            Coarse::Auto => (COARSE_RATIO * rtol).min(most),
+            Coarse::Tol(t) => t,
+        };
+        (tol / rtol).max(1.0)
+    }
+
     /// (n_T, n_S) for a case of frequency ω.
     pub fn periods(&self, omega: f64) -> (u32, u32) {
         let t = 2.0 * PI / omega;
@@ -176,5 +269,67 @@ impl<P> Chain<P> {
             points: vec![p],
             start,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_coarse_factor_follows_the_rule() {
+        let at = |coarse, rtol| Settings {
+            method: Method::Vern7 { rtol, atol: rtol },
+            coarse,
+            ..Settings::default()
+        };
+        let close = |a: f64, b: f64| (a / b - 1.0).abs() < 1e-12;
+        assert!(close(at(Coarse::Auto, 1e-8).coarse_factor(), 1e3));
+        assert!(close(at(Coarse::Auto, 1e-6).coarse_factor(), 1e2));
+        assert_eq!(at(Coarse::Auto, 1e-4).coarse_factor(), 1.0);
+        assert_eq!(at(Coarse::Auto, 1e-3).coarse_factor(), 1.0);
+        assert!(close(at(Coarse::Tol(1e-6), 1e-8).coarse_factor(), 1e2));
+        assert_eq!(at(Coarse::Tol(1e-9), 1e-8).coarse_factor(), 1.0);
+        assert_eq!(at(Coarse::Off, 1e-8).coarse_factor(), 1.0);
+        let rk4 = Settings {
+            method: Method::Rk4 {
+                steps_per_period: 64,
+            },
+            ..Settings::default()
+        };
+        assert_eq!(rk4.coarse_factor(), 1.0);
+        let dp = Settings {
+            method: Method::Dp54 {
+                rtol: 1e-7,
+                atol: 1e-7,
+            },
+            ..Settings::default()
+        };
+        assert!(close(dp.coarse_factor(), 1e2));
+    }
+
+    #[test]
+    fn older_settings_read_as_a_full_transient_and_off_is_not_written() {
+        let off = Settings {
+            coarse: Coarse::Off,
+            ..Settings::default()
+        };
+        let json = serde_json::to_value(&off).unwrap();
+        assert!(
+            json.get("coarse").is_none() && json.get("settle").is_none(),
+            "{json}"
+        );
+        assert_eq!(serde_json::from_value::<Settings>(json).unwrap(), off);
+        let on = serde_json::to_value(Settings::default()).unwrap();
+        assert_eq!(on["coarse"], "auto");
+        let tol = serde_json::to_value(Settings {
+            coarse: Coarse::Tol(1e-6),
+            ..Settings::default()
+        })
+        .unwrap();
+        assert_eq!(
+            serde_json::from_value::<Settings>(tol).unwrap().coarse,
+            Coarse::Tol(1e-6)
+        );
     }
 }

@@ -98,6 +98,11 @@ pub(crate) struct Batch<'a, R: Real, M: Oscillator, const N: usize> {
     pub(crate) shift: R,
     pub(crate) active: R::Mask,
     pub(crate) rec: R::Mask,
+    /// Lanes in the early transient, whose error norm counts [`Self::loosen`]
+    /// of itself ([`Settings::coarse`]).
+    pub(crate) coarse: R::Mask,
+    /// 1 / [`Settings::coarse_factor`].
+    pub(crate) loosen: R,
     pub(crate) rejected: R::Mask,
     pub(crate) recorder: Recorder<R>,
     pub(crate) steps: R,
@@ -207,6 +212,8 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             shift: z,
             active: R::none(),
             rec: R::none(),
+            coarse: R::none(),
+            loosen: R::splat(1.0 / s.coarse_factor()),
             rejected: R::none(),
             recorder: Recorder::default(),
             steps: z,
@@ -559,6 +566,12 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         // the backlash edge, and leaving them out costs the exponents
         // (and, through coarser steps there, x_min/x_max) 2–3 digits.
         let errn = error_norm(err, &self.y, yn, N - 2, rtol, atol);
+        // The same norm against tolerances coarse_factor() times looser.
+        let errn = if self.coarse.any() {
+            R::select(self.coarse, errn * self.loosen, errn)
+        } else {
+            errn
+        };
         if P::QUADRATURE && self.rec.any() {
             let r = &self.recorder;
             let ax = r.x_min.abs().max(r.x_max.abs());

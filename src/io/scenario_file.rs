@@ -10,7 +10,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::engine::batch::{Method, Periods, Settings};
+use crate::engine::batch::{Coarse, Method, Periods, Settings};
 use crate::error::{Error, Result, nearest};
 use crate::models::duffing::DuffingParams;
 use crate::models::gear::Gear;
@@ -130,6 +130,21 @@ struct IntegrationFile {
     /// Records an unconverged case may add ([`Settings::extend`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     extend: Option<u32>,
+    /// The early transient's tolerance ([`Settings::coarse`]): `"auto"`,
+    /// `"off"` or a number.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    coarse_transient: Option<CoarseValue>,
+    /// Transient periods at the full tolerance ([`Settings::settle`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    settle: Option<u32>,
+}
+
+/// `coarse_transient = "auto" | "off" | 1e-5`.
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+enum CoarseValue {
+    Num(f64),
+    Text(String),
 }
 
 /// Default refinement width of jumps in ω.
@@ -302,6 +317,20 @@ impl File {
             if let Some(e) = i.extend {
                 s.settings.extend = e;
             }
+            match &i.coarse_transient {
+                Some(CoarseValue::Num(t)) => s.settings.coarse = Coarse::Tol(*t),
+                Some(CoarseValue::Text(t)) => {
+                    s.settings.coarse = Coarse::parse(t).ok_or_else(|| Error::Parse {
+                        name: "integration.coarse_transient".into(),
+                        text: t.clone(),
+                        why: "expected \"auto\", \"off\" or a tolerance".into(),
+                    })?;
+                }
+                None => {}
+            }
+            if let Some(n) = i.settle {
+                s.settings.settle = n;
+            }
         }
         if let Some(c) = self.continuation {
             if !(c.ds_max > 0.0 && c.ds_max.is_finite()) {
@@ -418,6 +447,11 @@ impl File {
                 crossings: (s.settings.crossings != Settings::default().crossings)
                     .then_some(s.settings.crossings),
                 extend: Some(s.settings.extend),
+                coarse_transient: Some(match s.settings.coarse {
+                    Coarse::Tol(t) => CoarseValue::Num(t),
+                    c => CoarseValue::Text(c.text()),
+                }),
+                settle: Some(s.settings.settle),
             }),
             continuation: s.continuation.clone(),
         }
@@ -596,6 +630,28 @@ mod tests {
             let back = parse(&text, Path::new("x.toml")).unwrap();
             assert_eq!(back, AnyScenario::Gear(s), "{name}:\n{text}");
         }
+    }
+
+    #[test]
+    fn the_coarse_transient_is_read_and_written() {
+        for (text, want) in [
+            ("\"auto\"", Coarse::Auto),
+            ("\"off\"", Coarse::Off),
+            ("1e-6", Coarse::Tol(1e-6)),
+            ("\"1e-6\"", Coarse::Tol(1e-6)),
+        ] {
+            let file = format!("[integration]\ncoarse_transient = {text}\nsettle = 12\n");
+            let AnyScenario::Gear(g) = parse(&file, Path::new("s.toml")).unwrap() else {
+                panic!("a gear scenario")
+            };
+            assert_eq!((g.settings.coarse, g.settings.settle), (want, 12), "{text}");
+            let back = parse(&to_toml(&g, None), Path::new("x.toml")).unwrap();
+            assert_eq!(back, AnyScenario::Gear(g), "{text}");
+        }
+        let AnyScenario::Gear(g) = parse("", Path::new("s.toml")).unwrap() else {
+            panic!("a gear scenario")
+        };
+        assert_eq!((g.settings.coarse, g.settings.settle), (Coarse::Auto, 30));
     }
 
     #[test]

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::engine::batch::{Method, Periods, Settings};
+use crate::engine::batch::{Coarse, Method, Periods, Settings};
 use crate::error::{Error, Result};
 use crate::models::duffing::Duffing;
 use crate::models::gear::{Form, Gear, GearSetup, Params, Ste};
@@ -501,6 +501,18 @@ pub fn validate_settings(s: &Settings) -> Result<()> {
     }
     if s.extend > 100 {
         return bad("extend", s.extend.to_string(), "at most 100 more records");
+    }
+    if let Coarse::Tol(t) = s.coarse
+        && !(t > 0.0 && t <= 0.1)
+    {
+        return bad(
+            "coarse-transient",
+            t.to_string(),
+            "a tolerance in (0, 0.1], `auto` or `off`",
+        );
+    }
+    if s.settle > 10_000_000 {
+        return bad("settle", s.settle.to_string(), "at most 1e7 periods");
     }
     if s.max_period == 0 || s.max_period > 1000 {
         return bad(
