@@ -299,6 +299,22 @@ fn check(name: &str, args: &[&str], gear: bool) {
         for t in &names {
             assert_same_table(&want, &copy, t, &format!("{what} --resume"));
         }
+        // Without `--coarse-transient off` it is another scenario, and the
+        // refusal says which flag resumes it.
+        let today = &args[..args.len() - 2];
+        let o = gearscan()
+            .args(today)
+            .arg("--out")
+            .arg(&copy)
+            .args(["--quiet", "--resume"])
+            .output()
+            .expect("gearscan runs");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{what}: {err}");
+        assert!(err.contains("add --coarse-transient off"), "{what}: {err}");
+        for t in &names {
+            assert_same_table(&want, &copy, t, &format!("{what} refused --resume"));
+        }
         std::fs::remove_dir_all(&copy).unwrap();
     }
     std::fs::remove_dir_all(&got).unwrap();

@@ -813,8 +813,16 @@ impl ScanDir {
             if old.fingerprint != info.fingerprint {
                 let differs = first_difference(&old.scenario, &info.scenario, "")
                     .map(|(at, was, now)| {
-                        crate::error::escape_controls(&format!("; {at} is {was} there, {now} here"))
-                            .into_owned()
+                        // Scans from before the coarse transient ran all of it at rtol.
+                        let hint = if at.ends_with("settings.coarse") && was == "absent" {
+                            " (a scan from before --coarse-transient: add --coarse-transient off)"
+                        } else {
+                            ""
+                        };
+                        crate::error::escape_controls(&format!(
+                            "; {at} is {was} there, {now} here{hint}"
+                        ))
+                        .into_owned()
                     })
                     .unwrap_or_default();
                 return Err(refuse(format!(
