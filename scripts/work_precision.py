@@ -282,11 +282,13 @@ def bench(a, tmp):
     n = a.n_omega * a.n_fp
     print(f"cases: preset paper, relative form, sine STE, ω ∈ [{a.omega_lo:g}, {a.omega_hi:g}] × {a.n_omega}, "
           f"f_p ∈ [{a.fp_lo:g}, {a.fp_hi:g}] × {a.n_fp} = {n}, transient {a.transient} + record {a.record} periods, "
-          f"Lyapunov off, {a.threads} threads; gearscan {a.exe} (integrators: {', '.join(sorted(have))})", flush=True)
+          f"Lyapunov off, {a.threads} threads; gearscan {a.exe} (integrators: {', '.join(sorted(v for v in have if '-' not in v and '+' not in v))})", flush=True)
 
-    # The references: gearscan (crossing-aware DP5) and Boost at --ref-tol.
+    # The references: gearscan (crossing-aware DP5, the whole transient at
+    # --ref-tol) and Boost at --ref-tol.
     t0 = time.perf_counter()
-    gs_wall, d = run_gearscan(a, ["--integrator", "dp54"], a.ref_tol, tmp / "ref")
+    full = ["--coarse-transient", "off"] if "dp54+coarse" in have else []
+    gs_wall, d = run_gearscan(a, ["--integrator", "dp54"] + full, a.ref_tol, tmp / "ref")
     inp = boost_input(d, a)
     params = [{c: float(d.loc[i, c]) for c in PARAM_COLS} for i in range(n)]
     b_wall, b = run_peer_boost(a, exe, inp, a.ref_stepper, a.ref_tol)
