@@ -284,13 +284,7 @@ fn check(name: &str, args: &[&str], gear: bool) {
         // The older binary's directory resumes: nothing to redo, nothing changed.
         let copy = fresh(&format!("{name}-resume"));
         copy_dir(&want, &copy);
-        let o = gearscan()
-            .args(args)
-            .arg("--out")
-            .arg(&copy)
-            .args(["--quiet", "--resume"])
-            .output()
-            .expect("gearscan runs");
+        let o = resume(args, &copy);
         assert!(
             o.status.success(),
             "{what}: --resume of the reference directory refused:\n{}",
@@ -301,14 +295,7 @@ fn check(name: &str, args: &[&str], gear: bool) {
         }
         // Without `--coarse-transient off` it is another scenario, and the
         // refusal says which flag resumes it.
-        let today = &args[..args.len() - 2];
-        let o = gearscan()
-            .args(today)
-            .arg("--out")
-            .arg(&copy)
-            .args(["--quiet", "--resume"])
-            .output()
-            .expect("gearscan runs");
+        let o = resume(&args[..args.len() - 2], &copy);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{what}: {err}");
         assert!(err.contains("add --coarse-transient off"), "{what}: {err}");
@@ -318,6 +305,17 @@ fn check(name: &str, args: &[&str], gear: bool) {
         std::fs::remove_dir_all(&copy).unwrap();
     }
     std::fs::remove_dir_all(&got).unwrap();
+}
+
+/// `gearscan ARGS --out dir --quiet --resume`.
+fn resume(args: &[&str], dir: &Path) -> std::process::Output {
+    gearscan()
+        .args(args)
+        .arg("--out")
+        .arg(dir)
+        .args(["--quiet", "--resume"])
+        .output()
+        .expect("gearscan runs")
 }
 
 fn copy_dir(from: &Path, to: &Path) {
