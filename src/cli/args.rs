@@ -158,8 +158,8 @@ pub struct CaseArgs {
     #[arg(long)]
     pub extend: Option<u32>,
     /// Tolerance of the transient but its last --settle periods: `auto`
-    /// (1000 × rtol, at most 1e-4 for vern7, 1e-5 for dp54), `off` (rtol) or a value (rtol and atol
-    /// scaled alike) [default: auto].
+    /// (1000 × rtol, at most 1e-4 for vern7 and 1e-5 for dp54), `off`
+    /// (rtol) or a value (rtol and atol scaled alike) [default: auto].
     #[arg(long, value_name = "auto|off|TOL")]
     pub coarse_transient: Option<String>,
     /// Transient periods before the record at the full tolerance

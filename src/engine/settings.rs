@@ -161,7 +161,7 @@ pub const COARSE_RATIO: f64 = 1e3;
 /// …but no looser than this for Verner 7(6), the tolerance at which its
 /// error on the work–precision grid (2e-5) nears the period test's 1e-5.
 /// Looser, cases that settle slowly are still settling when the record
-/// starts and come out aperiodic (docs/PERFORMANCE.md, section 15).
+/// starts, and some change class (docs/PERFORMANCE.md, section 15).
 pub const COARSE_MAX_VERN7: f64 = 1e-4;
 /// [`COARSE_MAX_VERN7`] for DP5(4), whose error there is 4e-5 at 1e-5.
 pub const COARSE_MAX_DP54: f64 = 1e-5;
