@@ -243,7 +243,6 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
         }
         self.active = R::mask_with(self.active, i, true);
         self.rec = R::mask_with(self.rec, i, false);
-        self.coarse = R::mask_with(self.coarse, i, false);
         self.rejected = R::mask_with(self.rejected, i, false);
         let (n_t, n_s) = self.s.periods(omega);
         let slot = &mut self.slots[i];
