@@ -9,10 +9,11 @@ Tools, each at rtol = atol over a range of tolerances:
 
   * gearscan (`gearscan grid`, whole CLI run timed, Parquet read back):
     plain DP5 (`--integrator dp54 --crossings off`), crossing-aware DP5
-    (`--integrator dp54`) and, when `gearscan grid --help` lists them, `--integrator vern7`
-    and `--integrator auto` (the default: early transient coarser, see
-    `--coarse-transient`; the Vern7 row runs the whole transient at rtol
-    where the binary has that flag, so the two rows show what it saves);
+    (`--integrator dp54`) and, when `gearscan grid --help` lists them,
+    `--integrator vern7` and `--integrator auto` (the default: early
+    transient coarser, see `--coarse-transient`; the Vern7 row runs the
+    whole transient at rtol where the binary has that flag, so the two rows
+    show what it saves);
   * Boost.Odeint's controlled runge_kutta_dopri5 and runge_kutta_fehlberg78
     and its bulirsch_stoer (scripts/peers/gear_odeint.cpp --stepper, Odeint's
     error norm, OpenMP over cases), built as bench_peers.py builds it;
@@ -75,24 +76,32 @@ def decades(hi, lo, per=1):
 
 
 # gearscan variants: name, flags, the --integrator value the binary must list
+# (row, flags, integrator the binary must list); a flag the binary lacks is
+# dropped with its value (`without`), so older binaries run the rows too.
 GEARSCAN = [
     ("gearscan DP5 plain", ["--integrator", "dp54", "--crossings", "off"], "dp54"),
     ("gearscan DP5 crossing-aware", ["--integrator", "dp54"], "dp54"),
-    # The pair alone: the whole transient at rtol (`auto` runs its early part
-    # coarser where the binary has --coarse-transient).
-    ("gearscan Vern7", ["--integrator", "vern7", "--coarse-transient", "off"], "vern7+coarse"),
-    ("gearscan Vern7", ["--integrator", "vern7"], "vern7-coarse"),
+    # The pair alone: the whole transient at rtol (`auto` runs its early part coarser).
+    ("gearscan Vern7", ["--integrator", "vern7", "--coarse-transient", "off"], "vern7"),
     ("gearscan auto", ["--integrator", "auto"], "auto"),
 ]
 # gearscan's default: `auto` where the binary has it, else crossing-aware DP5
 DEFAULT_GS = ("gearscan auto", "gearscan DP5 crossing-aware")
 
 
-def tool_list(a, integrators):
+def without(flags, have):
+    """`flags` less each `--flag value` pair whose flag is not in `have`."""
+    out = []
+    for i in range(0, len(flags), 2):
+        if flags[i] in have:
+            out += flags[i:i + 2]
+    return out
+
+
+def tool_list(a, have):
     """(name, kind, spec, tolerances) of every tool this run compares."""
     half = decades(4, 11, 2)
-    tools = [(name, "gearscan", flags, half) for name, flags, need in GEARSCAN if need in integrators]
-    assert len({t[0] for t in tools}) == len(tools), "one row per name"
+    tools = [(name, "gearscan", without(flags, have), half) for name, flags, need in GEARSCAN if need in have]
     # Fewer points where a run is dear or its error stops falling: fehlberg78's
     # error stalls near 1e-5 (its error estimate looks only at a step's ends,
     # so a backlash kink inside a step goes unseen); Bulirsch–Stoer's 1e-12
@@ -114,7 +123,7 @@ def tool_list(a, integrators):
 
 def integrators(exe):
     """The values of `gearscan grid --integrator` that this binary lists, and
-    for each pair p "p+coarse" or "p-coarse": whether it has --coarse-transient."""
+    the flags of `gearscan grid`."""
     r = subprocess.run([str(exe), "grid", "--help"], capture_output=True, text=True)
     if r.returncode != 0:
         sys.exit(f"{exe} grid --help failed ({r.returncode}): {r.stderr}")
@@ -132,8 +141,7 @@ def integrators(exe):
             m = re.search(r"\[possible values: ([^\]]*)\]", text)
             if m:
                 vals |= {v.strip() for v in m.group(1).split(",")}
-            coarse = "+coarse" if "--coarse-transient" in r.stdout else "-coarse"
-            return vals | {v + coarse for v in vals}
+            return vals | set(re.findall(r"^\s+(--[a-z][a-z-]*)", r.stdout, re.M))
     sys.exit(f"{exe} grid --help does not list --integrator")
 
 
@@ -282,13 +290,13 @@ def bench(a, tmp):
     n = a.n_omega * a.n_fp
     print(f"cases: preset paper, relative form, sine STE, ω ∈ [{a.omega_lo:g}, {a.omega_hi:g}] × {a.n_omega}, "
           f"f_p ∈ [{a.fp_lo:g}, {a.fp_hi:g}] × {a.n_fp} = {n}, transient {a.transient} + record {a.record} periods, "
-          f"Lyapunov off, {a.threads} threads; gearscan {a.exe} (integrators: {', '.join(sorted(v for v in have if '-' not in v and '+' not in v))})", flush=True)
+          f"Lyapunov off, {a.threads} threads; gearscan {a.exe} (integrators: {', '.join(sorted(v for v in have if not v.startswith('--')))})", flush=True)
 
     # The references: gearscan (crossing-aware DP5, the whole transient at
     # --ref-tol) and Boost at --ref-tol.
     t0 = time.perf_counter()
-    full = ["--coarse-transient", "off"] if "dp54+coarse" in have else []
-    gs_wall, d = run_gearscan(a, ["--integrator", "dp54"] + full, a.ref_tol, tmp / "ref")
+    ref = without(["--integrator", "dp54", "--coarse-transient", "off"], have)
+    gs_wall, d = run_gearscan(a, ref, a.ref_tol, tmp / "ref")
     inp = boost_input(d, a)
     params = [{c: float(d.loc[i, c]) for c in PARAM_COLS} for i in range(n)]
     b_wall, b = run_peer_boost(a, exe, inp, a.ref_stepper, a.ref_tol)
