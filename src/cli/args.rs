@@ -152,13 +152,14 @@ pub struct CaseArgs {
     /// Crossing-aware DP5: land on every backlash-edge crossing [default: on].
     #[arg(long, value_enum)]
     pub crossings: Option<OnOff>,
-    /// Records an unconverged case (not periodic, still contracting) may
+    /// Records an unconverged case (not periodic, still contracting: by λ₁,
+    /// or without exponents by its strobe samples closing in) may
     /// add before it is reported so, its record counted as transient
     /// [default: 4].
     #[arg(long)]
     pub extend: Option<u32>,
     /// Tolerance of the transient but its last --settle periods: `auto`
-    /// (1000 × rtol, at most 1e-4 for vern7 and 1e-5 for dp54), `off`
+    /// (1000 × rtol, at most 3e-3 for vern7 and 1e-5 for dp54), `off`
     /// (rtol) or a value (rtol and atol scaled alike) [default: auto].
     #[arg(long, value_name = "auto|off|TOL")]
     pub coarse_transient: Option<String>,

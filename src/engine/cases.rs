@@ -8,7 +8,7 @@ use std::sync::atomic::Ordering;
 
 use crate::engine::crossing::mode_of;
 use crate::engine::oscillator::Oscillator;
-use crate::engine::period::detect_period;
+use crate::engine::period::{closing_in, detect_period};
 use crate::engine::record::{CaseRecord, Class, Reason, Regime, Status};
 use crate::engine::regime::{classify, regime};
 use crate::engine::settings::{Method, Settings};
@@ -97,11 +97,15 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
             slot.strobe.push((x, v));
             slot.sums.push(sums);
             if slot.period == slot.n_t + slot.n_s {
-                if slot.extended < self.s.extend
-                    && slot.n_s >= 2
-                    && has_tangents(N)
-                    && unsettled(slot, self.s) == Some(Reason::Contracting)
-                {
+                let contracting = if has_tangents(N) {
+                    unsettled(slot, self.s) == Some(Reason::Contracting)
+                } else {
+                    // Without exponents the strobe samples tell.
+                    let (n_max, rtol) = (self.s.max_period as usize, self.s.period_rtol);
+                    detect_period(&slot.strobe, n_max, rtol) == 0
+                        && closing_in(&slot.strobe, n_max, rtol)
+                };
+                if slot.extended < self.s.extend && slot.n_s >= 2 && contracting {
                     // The record just taken becomes transient.
                     let slot = &mut self.slots[i];
                     slot.n_t += slot.n_s;

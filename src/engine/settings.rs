@@ -158,12 +158,16 @@ impl Coarse {
 
 /// [`Coarse::Auto`]: the early transient at this many times rtol…
 pub const COARSE_RATIO: f64 = 1e3;
-/// …but no looser than this for Verner 7(6), the tolerance at which its
-/// error on the work–precision grid (2e-5) nears the period test's 1e-5.
-/// Looser, cases that settle slowly are still settling when the record
-/// starts, and some change class (docs/PERFORMANCE.md, section 15).
-pub const COARSE_MAX_VERN7: f64 = 1e-4;
-/// [`COARSE_MAX_VERN7`] for DP5(4), whose error there is 4e-5 at 1e-5.
+/// …but no looser than this for Verner 7(6). Looser, more cases that
+/// settle slowly are still settling when the record starts, and some
+/// change class even with the records a closing-in case is given
+/// ([`Settings::extend`]); at 3e-3 the 2048 cases of the work–precision
+/// grid keep their classes but 2–3 more than without a coarse transient
+/// (docs/PERFORMANCE.md, section 16).
+pub const COARSE_MAX_VERN7: f64 = 3e-3;
+/// [`COARSE_MAX_VERN7`] for DP5(4), whose error on the work–precision grid
+/// nears the period test's 1e-5 at this rtol (4e-5): no more leftover error
+/// than the record itself would make.
 pub const COARSE_MAX_DP54: f64 = 1e-5;
 /// [`Settings::settle`] by default.
 pub const SETTLE: u32 = 30;
@@ -285,9 +289,9 @@ mod tests {
         };
         let close = |a: f64, b: f64| (a / b - 1.0).abs() < 1e-12;
         assert!(close(at(Coarse::Auto, 1e-8).coarse_factor(), 1e3));
-        assert!(close(at(Coarse::Auto, 1e-6).coarse_factor(), 1e2));
-        assert_eq!(at(Coarse::Auto, 1e-4).coarse_factor(), 1.0);
-        assert_eq!(at(Coarse::Auto, 1e-3).coarse_factor(), 1.0);
+        assert!(close(at(Coarse::Auto, 1e-6).coarse_factor(), 1e3));
+        assert!(close(at(Coarse::Auto, 1e-4).coarse_factor(), 30.0));
+        assert_eq!(at(Coarse::Auto, 3e-3).coarse_factor(), 1.0);
         assert!(close(at(Coarse::Tol(1e-6), 1e-8).coarse_factor(), 1e2));
         assert_eq!(at(Coarse::Tol(1e-9), 1e-8).coarse_factor(), 1.0);
         assert_eq!(at(Coarse::Off, 1e-8).coarse_factor(), 1.0);
