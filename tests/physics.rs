@@ -542,7 +542,10 @@ fn a_coarse_transient_keeps_the_record_and_saves_steps() {
         settle: 60,
         ..at(Coarse::Auto, 60)
     };
-    let off = at(Coarse::Off, 60);
+    let off = Settings {
+        settle: 60,
+        ..at(Coarse::Off, 60)
+    };
     crate::common::assert_all_bitwise(
         &run_rel::<Wide>(&short, &chains, 1),
         &run_rel::<Wide>(&off, &chains, 1),

@@ -4,11 +4,13 @@
 
 use gearscan::analysis::sweep::{self, Analysis, SweepResult};
 use gearscan::engine::batch::Settings;
-use gearscan::engine::record::CaseRecord;
+use gearscan::engine::record::{CaseRecord, Class};
 use gearscan::models::duffing::{Duffing, DuffingParams};
 use gearscan::models::gear::{Form, Gear, Params, Ste};
 use gearscan::plan::lines::{self, Line};
 use gearscan::plan::range::Direction;
+
+use crate::common::{rel_err, run_rel, single};
 
 /// Hardening Duffing oscillator with a hysteresis window of width ≈ 0.09.
 const DUFFING: DuffingParams = DuffingParams {
@@ -369,7 +371,7 @@ fn check_reference(file: &str, f_p: f64) {
         Analysis::default(),
         0,
     );
-    let mut compared = 0;
+    let (mut compared, mut coexisting) = (0, 0);
     for dir in ["up", "down"] {
         let refs: Vec<&RefRow> = rows.iter().filter(|r| r.direction == dir).collect();
         let got: Vec<_> = r
@@ -398,8 +400,27 @@ fn check_reference(file: &str, f_p: f64) {
             if near {
                 continue;
             }
-            compared += 1;
             let ctx = format!("{file} {dir} ω = {}", want.omega);
+            // A stable periodic orbit where the reference is chaotic: the
+            // two attractors coexist, and a sweep may follow either, if the
+            // orbit holds from its own end state over a fresh transient and
+            // record. At ω = 0.935–0.95 of the light-load up-sweep a
+            // period-3 orbit does, next to the chaotic attractor (11 % of a
+            // 24 × 24 basin grid at 0.94).
+            if want.class == "chaotic" && have.class == Class::Periodic {
+                let start = Some((have.x_end, have.v_end));
+                let chain = single(0, have.params.clone(), start);
+                let again = &run_rel::<f64>(&Settings::default(), &[chain], 1)[0];
+                assert_eq!(
+                    (again.class, again.period),
+                    (have.class, have.period),
+                    "{ctx}: the periodic orbit does not hold"
+                );
+                assert!(rel_err(again.x_rms, have.x_rms) < 1e-6, "{ctx}");
+                coexisting += 1;
+                continue;
+            }
+            compared += 1;
             assert_eq!(have.regime.as_str(), want.regime, "{ctx}");
             assert_eq!(have.period, want.period, "{ctx}");
             assert_eq!(have.class.as_str(), want.class, "{ctx}");
@@ -412,7 +433,11 @@ fn check_reference(file: &str, f_p: f64) {
             );
         }
     }
-    assert!(compared > 300, "{compared} points compared");
+    assert!(
+        compared + coexisting > 300,
+        "{compared} points compared, {coexisting} on a coexisting orbit"
+    );
+    assert!(coexisting <= 6, "{coexisting} points on a coexisting orbit");
 }
 
 #[test]

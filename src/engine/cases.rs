@@ -122,8 +122,23 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
         } else if slot.period + self.s.settle >= slot.n_t {
             // Settle at the method's tolerance from here.
             self.coarse = R::mask_with(self.coarse, i, false);
+            dirty |= self.start_quadratures(i, x);
         }
         dirty
+    }
+
+    /// Put lane `i`'s record quadratures under error control, centred on
+    /// `x`, if its pair controls them and they are not already: true if so
+    /// (the centre changed, so the derivative must be evaluated again).
+    fn start_quadratures(&mut self, i: usize, x: f64) -> bool {
+        let on = self.quad.bits() >> i & 1 == 1;
+        if on || !matches!(self.s.method, Method::Vern7 { .. }) {
+            return false;
+        }
+        self.quad = R::mask_with(self.quad, i, true);
+        set(&mut self.qscale, i, x.abs());
+        set(&mut self.shift, i, x);
+        true
     }
 
     /// Observed (x, x′) of lane `i` at its current state.
@@ -140,7 +155,12 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
         slot.lyap = [0.0; 2];
         self.rec = R::mask_with(self.rec, i, true);
         self.coarse = R::mask_with(self.coarse, i, false);
-        set(&mut self.shift, i, x);
+        // Under error control since the settle, the quadratures keep their
+        // centre: a new one would change the steps at the record's start.
+        if self.quad.bits() >> i & 1 == 0 {
+            set(&mut self.shift, i, x);
+            self.start_quadratures(i, x);
+        }
         set(&mut self.y[N - 2], i, 0.0);
         set(&mut self.y[N - 1], i, 0.0);
         self.recorder.reset_lane(i, x);
@@ -194,6 +214,7 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
         self.active = R::mask_with(self.active, i, false);
         self.rec = R::mask_with(self.rec, i, false);
         self.coarse = R::mask_with(self.coarse, i, false);
+        self.quad = R::mask_with(self.quad, i, false);
         set(&mut self.h, i, 0.0);
         set(&mut self.tau_end, i, self.tau.lane(i));
         set(&mut self.sample_at, i, f64::INFINITY);
@@ -270,6 +291,10 @@ impl<R: Real, M: Oscillator, const N: usize> Batch<'_, R, M, N> {
         set(&mut self.sample_at, i, f64::INFINITY);
         let coarse = n_t > self.s.settle && self.s.coarse_factor() > 1.0;
         self.coarse = R::mask_with(self.coarse, i, coarse);
+        self.quad = R::mask_with(self.quad, i, false);
+        if n_t <= self.s.settle {
+            self.start_quadratures(i, x);
+        }
         if n_t == 0 {
             self.start_record(i, x);
         }

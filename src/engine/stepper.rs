@@ -103,6 +103,14 @@ pub(crate) struct Batch<'a, R: Real, M: Oscillator, const N: usize> {
     pub(crate) coarse: R::Mask,
     /// 1 / [`Settings::coarse_factor`].
     pub(crate) loosen: R,
+    /// Lanes whose record quadratures are error-controlled (a pair with
+    /// [`Pair::QUADRATURE`]): from the settle periods on, so that the steps
+    /// do not change where the record starts and the record begins on the
+    /// discrete orbit the settle has converged to.
+    pub(crate) quad: R::Mask,
+    /// The size of x for the quadratures' norm: the largest |x| at a step's
+    /// end since [`Self::quad`] was set.
+    pub(crate) qscale: R,
     pub(crate) rejected: R::Mask,
     pub(crate) recorder: Recorder<R>,
     pub(crate) steps: R,
@@ -214,6 +222,8 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
             rec: R::none(),
             coarse: R::none(),
             loosen: R::splat(1.0 / s.coarse_factor()),
+            quad: R::none(),
+            qscale: z,
             rejected: R::none(),
             recorder: Recorder::default(),
             steps: z,
@@ -572,12 +582,10 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         } else {
             errn
         };
-        if P::QUADRATURE && self.rec.any() {
-            let r = &self.recorder;
-            let ax = r.x_min.abs().max(r.x_max.abs());
-            let ax = ax.max(self.jet.x.abs()).max(x1.abs());
+        if P::QUADRATURE && self.quad.any() {
+            let ax = self.qscale.max(self.jet.x.abs()).max(x1.abs());
             let q = quadrature_norm(err, h, ax, rtol, atol);
-            R::select(self.rec, errn.max(q), errn)
+            R::select(self.quad, errn.max(q), errn)
         } else {
             errn
         }
@@ -702,6 +710,10 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
         // either side, so x at a step's end no longer tells the mode: its
         // impacts are counted at the mode switches (in `step_cross`).
         let by_x = !(P::RECALL && self.cross);
+        if P::QUADRATURE {
+            let on = accept & self.quad;
+            self.qscale = R::select(on, self.qscale.max(jet.x.abs()), self.qscale);
+        }
         let moved = self
             .recorder
             .step(accept & self.rec, h, &self.jet, &jet, by_x);
