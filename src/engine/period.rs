@@ -99,17 +99,20 @@ mod tests {
         assert_eq!(detect_period(&s, 32, 1e-6), 0);
     }
 
-    #[test]
-    fn chaos_and_a_decaying_transient_are_not_periodic() {
-        // Logistic map at r = 4.
+    /// `n` iterates of the logistic map at r = 4: chaos.
+    fn logistic(n: usize) -> Vec<(f64, f64)> {
         let mut x = 0.2f64;
-        let chaos: Vec<_> = (0..100)
+        (0..n)
             .map(|_| {
                 x = 4.0 * x * (1.0 - x);
                 (x, 0.0)
             })
-            .collect();
-        assert_eq!(detect_period(&chaos, 32, 1e-6), 0);
+            .collect()
+    }
+
+    #[test]
+    fn chaos_and_a_decaying_transient_are_not_periodic() {
+        assert_eq!(detect_period(&logistic(100), 32, 1e-6), 0);
         let slow: Vec<_> = (0..100).map(|k| (1.0 + 0.9f64.powi(k), 0.0)).collect();
         assert_eq!(detect_period(&slow, 32, 1e-6), 0);
         assert_eq!(detect_period(&[], 32, 1e-6), 0);
@@ -131,14 +134,7 @@ mod tests {
         // Against a 1000 times tighter test the end is still too far off
         // for another record to settle it.
         assert!(!closing_in(&slow, 32, 1e-9));
-        let mut x = 0.2f64;
-        let chaos: Vec<_> = (0..50)
-            .map(|_| {
-                x = 4.0 * x * (1.0 - x);
-                (x, 0.0)
-            })
-            .collect();
-        assert!(!closing_in(&chaos, 32, 1e-6));
+        assert!(!closing_in(&logistic(50), 32, 1e-6));
         // Noise about a fixed point, above the tolerance but not shrinking.
         let noise: Vec<_> = (0..50)
             .map(|k| (1.0 + 3e-5 * ((k * k) as f64).sin(), 0.0))
