@@ -565,10 +565,10 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
 
     /// The error norm of a trial step of size `h` to `yn` (x = `x1` there)
     /// with error estimate `err`: the solution's components; for a pair
-    /// with [`Pair::QUADRATURE`] in the recording lanes also the record's
-    /// quadratures ([`quadrature_norm`]), against the largest |x| of the
-    /// record so far and of the step's ends (not the ends alone: x may pass
-    /// through 0 there).
+    /// with [`Pair::QUADRATURE`] in the lanes of [`Self::quad`] (the settle
+    /// periods and the record) also the record's quadratures
+    /// ([`quadrature_norm`]), against [`Self::qscale`] and the step's ends
+    /// (not the ends alone: x may pass through 0 there).
     #[inline(always)]
     fn error<P: Pair>(&self, err: &[R; N], yn: &[R; N], h: R, x1: R, rtol: f64, atol: f64) -> R {
         let (rtol, atol) = (R::splat(rtol), R::splat(atol));

@@ -443,8 +443,8 @@ pub trait Pair {
     /// (`Batch::glide` in [`crate::engine::stepper`]). Off for DP5, as
     /// [`Self::RECALL`].
     const GLIDE: bool;
-    /// The record's quadratures (∫x, ∫x²) are error-controlled in the
-    /// recording lanes ([`quadrature_norm`]), so a step is bounded by what
+    /// The record's quadratures (∫x, ∫x²) are error-controlled from the
+    /// settle periods on ([`quadrature_norm`]), so a step is bounded by what
     /// x² needs rather than by a fixed h ≤ 1. Off for DP5, as
     /// [`Self::RECALL`].
     const QUADRATURE: bool;
