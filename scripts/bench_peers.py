@@ -115,6 +115,9 @@ def run_gearscan(exe, a, out):
     cmd = [str(exe), "grid", "--preset", a.preset, "--omega", f"{a.omega_lo}:{a.omega_hi}:{a.cases}",
            "--fp", repr(a.fp), "--rtol", repr(a.rtol), "--atol", repr(a.atol),
            "--transient", str(a.transient), "--record", str(a.record), "--lyapunov", "off",
+           # exactly transient + record periods, as the peers integrate
+           # (no extra records for a case still closing in)
+           "--extend", "0",
            "--threads", str(a.threads), "--quiet", "--out", str(out)]
     t0 = time.perf_counter()
     r = subprocess.run(cmd, capture_output=True, text=True)

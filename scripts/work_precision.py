@@ -151,7 +151,9 @@ def run_gearscan(a, flags, tol, out):
     cmd = [str(a.exe), "grid", "--preset", "paper", "--form", "relative", "--ste", "sine",
            "--omega", f"{a.omega_lo}:{a.omega_hi}:{a.n_omega}", "--fp", f"{a.fp_lo}:{a.fp_hi}:{a.n_fp}",
            "--rtol", repr(float(tol)), "--atol", repr(float(tol)), "--transient", str(a.transient), "--record", str(a.record),
-           "--lyapunov", "off", "--threads", str(a.threads), "--quiet", "--out", str(out)] + flags
+           "--lyapunov", "off", "--threads", str(a.threads), "--quiet", "--out", str(out),
+           # exactly transient + record periods, as the peers integrate
+           "--extend", "0"] + flags
     t0 = time.perf_counter()
     r = subprocess.run(cmd, capture_output=True, text=True)
     wall = time.perf_counter() - t0
