@@ -75,9 +75,9 @@ def decades(hi, lo, per=1):
     return [float(f"1e-{x:g}") if x == int(x) else 10.0 ** -x for x in xs]
 
 
-# gearscan variants: name, flags, the --integrator value the binary must list
-# (row, flags, integrator the binary must list); a flag the binary lacks is
-# dropped with its value (`without`), so older binaries run the rows too.
+# gearscan variants: row, flags, the --integrator value the binary must list;
+# a flag the binary lacks is dropped with its value (`without`), so older
+# binaries run the rows too.
 GEARSCAN = [
     ("gearscan DP5 plain", ["--integrator", "dp54", "--crossings", "off"], "dp54"),
     ("gearscan DP5 crossing-aware", ["--integrator", "dp54"], "dp54"),

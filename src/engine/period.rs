@@ -32,7 +32,8 @@ pub fn detect_period(samples: &[(f64, f64)], n_max: usize, rtol: f64) -> u32 {
 }
 
 /// Whether a sequence that [`detect_period`] finds not periodic is still
-/// closing in on an orbit: for the `n ≤ n_max` whose samples `n` apart
+/// closing in on an orbit: for the `n ≤ n_max` (and at most a quarter of
+/// the samples) whose samples `n` apart
 /// end closest, the largest distance in each quarter of those pairs
 /// falls from quarter to quarter, to under half of the first quarter's
 /// and under 100 times the period test's tolerance. A slow transient

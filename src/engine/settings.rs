@@ -161,9 +161,9 @@ pub const COARSE_RATIO: f64 = 1e3;
 /// …but no looser than this for Verner 7(6). Looser, more cases that
 /// settle slowly are still settling when the record starts, and some
 /// change class even with the records a closing-in case is given
-/// ([`Settings::extend`]); at 3e-3 the 2048 cases of the work–precision
-/// grid keep their classes but 2–3 more than without a coarse transient
-/// (docs/PERFORMANCE.md, section 16).
+/// ([`Settings::extend`]). At 3e-3, 3–4 of the work–precision grid's 2048
+/// cases change class at rtol 1e-5 … 1e-4, against 1–2 with the whole
+/// transient at rtol (docs/PERFORMANCE.md, section 16).
 pub const COARSE_MAX_VERN7: f64 = 3e-3;
 /// [`COARSE_MAX_VERN7`] for DP5(4), whose error on the work–precision grid
 /// nears the period test's 1e-5 at this rtol (4e-5): no more leftover error
