@@ -312,3 +312,73 @@ fn duffing_scans_chunk_shard_and_resume_from_a_file_and_from_flags() {
     assert!(!windows.is_empty());
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// A grid of eight chunks of 256 cases (`gearscan grid`, whose chunks stream
+/// through the lanes and are written as each one finishes).
+fn grid(out: &Path, extra: &[&str]) -> Command {
+    let mut c = Command::new(BIN);
+    c.args([
+        "grid",
+        "--preset",
+        "paper",
+        "--omega",
+        "0.1:2:64",
+        "--fp",
+        "0.5:3:32",
+        "--transient",
+        "300",
+        "--record",
+        "50",
+        "--lyapunov",
+        "off",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ])
+    .args(extra)
+    .stdout(Stdio::null())
+    .stderr(Stdio::piped());
+    c
+}
+
+/// The tables a grid writes.
+const GRID_TABLES: [&str; 2] = ["cases", "strobe"];
+
+#[test]
+fn a_streamed_grid_killed_or_stopped_resumes_to_the_tables_of_one_run() {
+    let d = fresh("resume-grid");
+    std::fs::create_dir_all(&d).unwrap();
+    run_ok(grid(&d.join("whole"), &["--threads", "2"]));
+    // Thread count and chunk order do not change a case.
+    run_ok(grid(&d.join("one"), &["--threads", "1"]));
+    assert_same_tables(&d.join("whole"), &d.join("one"), &GRID_TABLES);
+    for k in [1usize, 5] {
+        let out = d.join(format!("killed-{k}"));
+        let mut child = grid(&out, &["--threads", "2"]).spawn().unwrap();
+        wait_for_chunks(&mut child, &out, k);
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        let kept = finished(&out);
+        assert!((k..8).contains(&kept), "{kept} chunks kept");
+        run_ok(grid(&out, &["--threads", "2", "--resume"]));
+        check_tables(&out, &GRID_TABLES, None);
+        assert_same_tables(&d.join("whole"), &out, &GRID_TABLES);
+    }
+    let out = d.join("int");
+    let mut child = grid(&out, &["--threads", "2"]).spawn().unwrap();
+    wait_for_chunks(&mut child, &out, 2);
+    let ok = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    let left = finished(&out);
+    assert!((2..8).contains(&left), "{left} chunks kept");
+    check_tables(&out, &GRID_TABLES, None);
+    run_ok(grid(&out, &["--threads", "2", "--resume"]));
+    assert_same_tables(&d.join("whole"), &out, &GRID_TABLES);
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -2,20 +2,24 @@
 //!
 //! A scenario's work is cut into chunks ([`crate::plan::chunks`]: lines of a
 //! sweep map, or cases of a grid) whose ids depend only on the scenario.
-//! Chunks run in waves large enough to keep every lane of every thread busy;
-//! each finished chunk is written as its own Parquet files
-//! (`DIR/<table>/chunk-NNNNNN.parquet`, under temporary names, then renamed)
-//! and only then listed in the shard's manifest ([`crate::io::manifest`]). Memory
-//! is bounded by a wave, not by the scan. A run skips the chunks listed as
+//! A grid without starts streams: the chains of many chunks go to the lanes
+//! as one queue, and a writer thread writes each chunk as soon as its last
+//! case is in. Sweep maps and grids with starts, whose chunks are analysed
+//! after they run, go in waves large enough to keep every lane of every
+//! thread busy. Either way each finished chunk is written as its own Parquet
+//! files (`DIR/<table>/chunk-NNNNNN.parquet`, under temporary names, then
+//! renamed) and only then listed in the shard's manifest
+//! ([`crate::io::manifest`]). Memory is bounded by a wave, not by the scan. A run skips the chunks listed as
 //! finished (`resume`), takes only every n-th chunk (`shard i/n`), and when
 //! `stop` is set discards the chunks in flight, so the directory always holds
 //! whole chunks and a consistent manifest.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 use std::sync::Mutex;
-use std::sync::atomic::AtomicBool;
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::time::{Duration, Instant};
 
 use crate::analysis::sweep::{self, JumpRow, WindowRow};
 use crate::engine::batch::{Chain, run_until};
@@ -190,69 +194,48 @@ pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &RunOptions) -> Result<RunR
         redone,
         ..RunReport::default()
     };
-    let mut next = 0;
-    while next < todo.len() {
-        let mut wave = Vec::new();
-        let mut chains = Vec::new();
-        while next < todo.len() && (wave.is_empty() || chains.len() < target) {
-            chains.extend(chains_of(todo[next]));
-            wave.push(todo[next]);
-            next += 1;
-        }
-        let got = Mutex::new(Vec::new());
-        let done = run_until::<crate::lanes::Wide, _>(
-            &model,
-            &s.settings,
-            &chains,
-            o.threads,
-            &|r| {
-                got.lock().expect("no panic holds the lock").push(r);
-                (o.progress)(Event::Case);
-            },
-            o.stop,
-        );
-        if !done {
-            out.interrupted = true;
-            break;
-        }
-        let mut records = got.into_inner().expect("no panic holds the lock");
-        records.sort_by_key(|r| (r.chain, r.index));
-        let written = match &s.sweep {
-            Some(_) => {
-                let wave_lines: Vec<Line<M::Params>> = wave
-                    .iter()
-                    .flat_map(|&c| lines[chunks[c].clone()].iter().cloned())
-                    .collect();
-                let Some(r) = sweep::analyse(
-                    &model,
-                    &s.settings,
-                    &wave_lines,
-                    records,
-                    jobs::analysis(s),
-                    o.threads,
-                    o.stop,
-                    &|| (o.progress)(Event::Case),
-                ) else {
-                    out.interrupted = true;
-                    break;
-                };
-                out.refine_cases += r.refine_cases;
-                write_sweep_wave(s, &mut sd, &wave, &chunks, r, &mut out, o)?
+    if s.sweep.is_none() && s.starts == 0 {
+        stream_grid(s, &mut sd, &todo, &chunks, &model, o, &mut out)?;
+    } else {
+        let mut next = 0;
+        while next < todo.len() {
+            let mut wave = Vec::new();
+            let mut chains = Vec::new();
+            while next < todo.len() && (wave.is_empty() || chains.len() < target) {
+                chains.extend(chains_of(todo[next]));
+                wave.push(todo[next]);
+                next += 1;
             }
-            None => {
-                let found = if s.starts > 0 {
-                    let points: Vec<crate::analysis::starts::Point<M::Params>> = records
+            let got = Mutex::new(Vec::new());
+            let done = run_until::<crate::lanes::Wide, _>(
+                &model,
+                &s.settings,
+                &chains,
+                o.threads,
+                &|r| {
+                    got.lock().expect("no panic holds the lock").push(r);
+                    (o.progress)(Event::Case);
+                },
+                o.stop,
+            );
+            if !done {
+                out.interrupted = true;
+                break;
+            }
+            let mut records = got.into_inner().expect("no panic holds the lock");
+            records.sort_by_key(|r| (r.chain, r.index));
+            let written = match &s.sweep {
+                Some(_) => {
+                    let wave_lines: Vec<Line<M::Params>> = wave
                         .iter()
-                        .map(|r| crate::analysis::starts::Point {
-                            params: r.params.clone(),
-                            anchors: vec![r],
-                        })
+                        .flat_map(|&c| lines[chunks[c].clone()].iter().cloned())
                         .collect();
-                    let Some(f) = crate::analysis::starts::run(
+                    let Some(r) = sweep::analyse(
                         &model,
                         &s.settings,
-                        &points,
-                        s.starts,
+                        &wave_lines,
+                        records,
+                        jobs::analysis(s),
                         o.threads,
                         o.stop,
                         &|| (o.progress)(Event::Case),
@@ -260,14 +243,39 @@ pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &RunOptions) -> Result<RunR
                         out.interrupted = true;
                         break;
                     };
-                    f
-                } else {
-                    Vec::new()
-                };
-                write_grid_wave(s, &mut sd, &wave, &chunks, (records, found), &mut out, o)?
-            }
-        };
-        out.chunks_written += written;
+                    out.refine_cases += r.refine_cases;
+                    write_sweep_wave(s, &mut sd, &wave, &chunks, r, &mut out, o)?
+                }
+                None => {
+                    let found = if s.starts > 0 {
+                        let points: Vec<crate::analysis::starts::Point<M::Params>> = records
+                            .iter()
+                            .map(|r| crate::analysis::starts::Point {
+                                params: r.params.clone(),
+                                anchors: vec![r],
+                            })
+                            .collect();
+                        let Some(f) = crate::analysis::starts::run(
+                            &model,
+                            &s.settings,
+                            &points,
+                            s.starts,
+                            o.threads,
+                            o.stop,
+                            &|| (o.progress)(Event::Case),
+                        ) else {
+                            out.interrupted = true;
+                            break;
+                        };
+                        f
+                    } else {
+                        Vec::new()
+                    };
+                    write_grid_wave(s, &mut sd, &wave, &chunks, (records, found), &mut out, o)?
+                }
+            };
+            out.chunks_written += written;
+        }
     }
     out.chunks_finished = sd.finished.len();
     if !out.interrupted
@@ -302,6 +310,114 @@ fn compact_at_end(sd: ScanDir, dir: &Path) -> Result<Compaction> {
         )),
         Err(e) => Ok(Compaction::Left(e.to_string())),
     }
+}
+
+/// Cases of a streamed grid's wave at most: its chains are built up front.
+const STREAM_WAVE_CASES: usize = 1 << 16;
+
+/// What a streamed grid hands its writer: a finished chunk's records.
+type Finished<P> = (usize, Vec<CaseRecord<P>>);
+
+/// Run a grid without starts as one stream of chunks: the chains of many
+/// chunks (a wave of up to [`STREAM_WAVE_CASES`] cases, and at most half of
+/// what [`Scenario::held_cases`] allows, since a wave's records may all be
+/// held at once) go to the lanes as one queue, and a writer thread writes each
+/// chunk and lists it in the manifest as soon as its last case is in. So the
+/// lanes never wait for the slowest case of a chunk or for a chunk's files,
+/// and a stopped run keeps every chunk that was finished before the stop.
+fn stream_grid<M: Model>(
+    s: &Scenario<M>,
+    sd: &mut ScanDir,
+    todo: &[usize],
+    chunks: &[std::ops::Range<usize>],
+    model: &M,
+    o: &RunOptions,
+    out: &mut RunReport,
+) -> Result<()> {
+    // Set by the writer when `o.stop` is (it looks every few milliseconds)
+    // or when a write fails, so that the lanes stop within milliseconds.
+    let halt = AtomicBool::new(false);
+    let (tx, rx) = mpsc::sync_channel::<Finished<M::Params>>(2);
+    let most = (s.held_cases() / 2).clamp(1, STREAM_WAVE_CASES);
+    let chunk_of = |chain: u64| chunks.partition_point(|r| r.end <= chain as usize);
+    let halt = &halt;
+    let (sd, report) = (&mut *sd, &mut *out);
+    let written = std::thread::scope(|scope| {
+        let writer = scope.spawn(move || -> Result<()> {
+            let mut failed = None;
+            loop {
+                match rx.recv_timeout(Duration::from_millis(5)) {
+                    Ok((c, mut records)) if failed.is_none() => {
+                        records.sort_by_key(|r| (r.chain, r.index));
+                        let done = jobs::write_grid_part(&sd.dir, &part(c), s, &records, &[])
+                            .and_then(|files| sd.finish(c, &files).map(|()| files));
+                        match done {
+                            Ok(files) => {
+                                records.iter().for_each(|x| report.summary.add(x));
+                                report.summary.files.extend(files);
+                                report.chunks_written += 1;
+                                (o.progress)(Event::Chunk { id: c });
+                            }
+                            Err(e) => {
+                                failed = Some(e);
+                                halt.store(true, Ordering::Relaxed);
+                            }
+                        }
+                    }
+                    // After a failure the rest is drained, unwritten.
+                    Ok(_) | Err(RecvTimeoutError::Timeout) => {}
+                    Err(RecvTimeoutError::Disconnected) => break,
+                }
+                if o.stop.load(Ordering::Relaxed) {
+                    halt.store(true, Ordering::Relaxed);
+                }
+            }
+            failed.map_or(Ok(()), Err)
+        });
+        let mut next = 0;
+        while next < todo.len() && !halt.load(Ordering::Relaxed) {
+            let mut chains = Vec::new();
+            // Cases still to come, by chunk, and those already in.
+            let mut open = BTreeMap::new();
+            while next < todo.len() && (open.is_empty() || chains.len() < most) {
+                let c = todo[next];
+                let mine = plan::grid_chunk_chains(s, chunks[c].clone());
+                let cases = mine.iter().map(|ch| ch.points.len()).sum::<usize>();
+                open.insert(c, (cases, Vec::new()));
+                chains.extend(mine);
+                next += 1;
+            }
+            let open = Mutex::new(open);
+            run_until::<crate::lanes::Wide, _>(
+                model,
+                &s.settings,
+                &chains,
+                o.threads,
+                &|r| {
+                    let c = chunk_of(r.chain);
+                    let done = {
+                        let mut open = open.lock().expect("no panic holds the lock");
+                        let (left, records) = open.get_mut(&c).expect("a chunk of this wave");
+                        records.push(r);
+                        *left -= 1;
+                        (*left == 0).then(|| open.remove(&c).expect("just seen").1)
+                    };
+                    if let Some(records) = done {
+                        // Fails only when the writer has stopped; then the
+                        // run halts and this chunk is not finished anyway.
+                        let _ = tx.send((c, records));
+                    }
+                    (o.progress)(Event::Case);
+                },
+                halt,
+            );
+        }
+        drop(tx);
+        writer.join().expect("the writer does not panic")
+    });
+    written?;
+    out.interrupted = o.stop.load(Ordering::Relaxed);
+    Ok(())
 }
 
 fn in_lines(chain: u64, lines: &std::ops::Range<usize>) -> bool {

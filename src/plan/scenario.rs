@@ -393,14 +393,7 @@ impl<M: Model> Scenario<M> {
     /// `cases` records (with their starts) held at once must fit in
     /// [`MAX_HELD_BYTES`].
     fn check_held(&self, what: &str, cases: usize) -> Result<()> {
-        let periods = match self.settings.record {
-            Periods::Fixed(n) => n as usize,
-            // `auto` records at most 100 periods.
-            Periods::Auto => 100,
-        };
-        let record = std::mem::size_of::<crate::engine::record::CaseRecord<M::Params>>()
-            + periods * std::mem::size_of::<(f64, f64)>();
-        let most = MAX_HELD_BYTES / record / (1 + self.starts as usize);
+        let (most, record) = self.held();
         if cases > most {
             return Err(Error::Limit {
                 what: what.into(),
@@ -413,6 +406,24 @@ impl<M: Model> Scenario<M> {
             });
         }
         Ok(())
+    }
+
+    /// How many cases' records (with their starts) fit in [`MAX_HELD_BYTES`]
+    /// at once: what bounds a streamed grid's wave ([`crate::jobs::scan`]).
+    pub fn held_cases(&self) -> usize {
+        self.held().0
+    }
+
+    /// ([`Scenario::held_cases`], the bytes of one record).
+    fn held(&self) -> (usize, usize) {
+        let periods = match self.settings.record {
+            Periods::Fixed(n) => n as usize,
+            // `auto` records at most 100 periods.
+            Periods::Auto => 100,
+        };
+        let record = std::mem::size_of::<crate::engine::record::CaseRecord<M::Params>>()
+            + periods * std::mem::size_of::<(f64, f64)>();
+        (MAX_HELD_BYTES / record / (1 + self.starts as usize), record)
     }
 
     /// The scenario as JSON, for file metadata.
