@@ -6,9 +6,14 @@ Runs the same scan (the built-in `default` scenario unless narrowed) with
 fresh temporary directories, and prints the median wall times, cases per
 second and the ratio. The tables of the two runs are compared too: a lane's
 result must not depend on the thread count, so they must be identical.
+With `--baseline BIN` every run is also made with that binary, in turn with
+this one, and the baseline/this ratios of the medians (and fastest runs)
+are printed; `--grid` times the work–precision grid (`gearscan grid`, 2048
+cases of the paper preset at rtol 1e-4, Lyapunov off) instead of the scan.
 
     python3 scripts/bench_scan.py                 # the default scan, 3 repeats
     python3 scripts/bench_scan.py --smoke         # a small scan, seconds
+    python3 scripts/bench_scan.py --grid --baseline OLD/gearscan --repeat 10
 """
 
 from __future__ import annotations
@@ -26,8 +31,14 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parent.parent
 
 
+# The work–precision grid (scripts/work_precision.py) at its loosest gearscan point.
+GRID = ["grid", "--preset", "paper", "--form", "relative", "--ste", "sine", "--omega", "0.1:2:64",
+        "--fp", "0.5:3:32", "--transient", "200", "--record", "50", "--lyapunov", "off",
+        "--rtol", "1e-4", "--atol", "1e-4", "--extend", "0"]
+
+
 def run(binary: Path, args: list[str], threads: int, out: Path) -> float:
-    cmd = [str(binary), "scan", *args, "--threads", str(threads), "--quiet", "--out", str(out)]
+    cmd = [str(binary), *args, "--threads", str(threads), "--quiet", "--out", str(out)]
     t = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
     return time.perf_counter() - t
@@ -42,30 +53,44 @@ def table(out: Path, name: str) -> pd.DataFrame:
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--binary", type=Path, default=ROOT / "target/release/gearscan")
+    p.add_argument("--baseline", type=Path, help="another gearscan binary, timed in turn with --binary")
+    p.add_argument("--grid", action="store_true", help="the work–precision grid instead of the scan")
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--smoke", action="store_true", help="a small scan (seconds)")
-    p.add_argument("scan_args", nargs="*", help="extra arguments of `gearscan scan`")
+    p.add_argument("scan_args", nargs="*", help="extra arguments of `gearscan scan` (or `grid`)")
     a = p.parse_args()
-    args = list(a.scan_args)
+    args = (GRID if a.grid else ["scan"]) + list(a.scan_args)
     if a.smoke:
-        args += ["--omega", "0.7:0.9:41", "--line", "f_p", "--values", "0.161:0.181:4"]
+        args += ["--omega", "0.7:0.9:41", "--line", "f_p", "--values", "0.161:0.181:4"] if not a.grid else []
         a.repeat = 1
-    times: dict[int, list[float]] = {1: [], 2: []}
+    bins = {"this": a.binary} | ({"baseline": a.baseline} if a.baseline else {})
+    times = {(b, t): [] for b in bins for t in (1, 2)}
+    tables = ("cases", "strobe") if a.grid else ("cases", "strobe", "jumps", "windows")
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(a.repeat):
             for threads in (1, 2):
-                times[threads].append(run(a.binary, args, threads, Path(tmp) / f"t{threads}-{r}"))
-        cases = len(pd.read_parquet(Path(tmp) / "t1-0" / "cases"))
+                for b, binary in bins.items():
+                    times[b, threads].append(run(binary, args, threads, Path(tmp) / f"{b}-t{threads}-{r}"))
+        first = Path(tmp) / "this-t1-0"
+        cases = len(pd.read_parquet(first / "cases"))
         same = all(
-            table(Path(tmp) / "t1-0", t).equals(table(Path(tmp) / "t2-0", t))
-            for t in ("cases", "strobe", "jumps", "windows")
+            table(first, t).equals(table(Path(tmp) / f"{b}-t{th}-0", t))
+            for t in tables for b in bins for th in (1, 2)
+            if b == "this"
         )
-    med = {t: statistics.median(v) for t, v in times.items()}
-    print(f"scan {' '.join(args) or '(default scenario)'}: {cases} cases, {a.repeat} run(s) each")
-    for t in (1, 2):
-        runs = ", ".join(f"{x:.2f}" for x in times[t])
-        print(f"  {t} thread{'s' if t > 1 else ' '}: {med[t]:7.2f} s  {cases / med[t]:8.0f} cases/s  (runs: {runs})")
-    print(f"  2 threads / 1 thread: {med[1] / med[2]:.2f}x")
+    med = {k: statistics.median(v) for k, v in times.items()}
+    print(f"{' '.join(args)}: {cases} cases, {a.repeat} run(s) each")
+    for b, binary in bins.items():
+        for t in (1, 2):
+            runs = ", ".join(f"{x:.2f}" for x in times[b, t])
+            print(f"  {b:8} {t} thread{'s' if t > 1 else ' '}: {med[b, t]:7.2f} s  {cases / med[b, t]:8.0f} cases/s"
+                  f"  (runs: {runs})")
+        print(f"  {b:8} 2 threads / 1 thread: {med[b, 1] / med[b, 2]:.2f}x")
+    if a.baseline:
+        for t in (1, 2):
+            fast = min(times["baseline", t]) / min(times["this", t])
+            print(f"  baseline / this, {t} thread{'s' if t > 1 else ''}: {med['baseline', t] / med['this', t]:.2f}x"
+                  f" (fastest runs: {fast:.2f}x)")
     print(f"  tables identical for 1 and 2 threads: {same}")
     return 0 if same else 1
 

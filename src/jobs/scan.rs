@@ -341,82 +341,86 @@ fn stream_grid<M: Model>(
     let most = (s.held_cases() / 2).clamp(1, STREAM_WAVE_CASES);
     let chunk_of = |chain: u64| chunks.partition_point(|r| r.end <= chain as usize);
     let halt = &halt;
-    let (sd, report) = (&mut *sd, &mut *out);
-    let written = std::thread::scope(|scope| {
-        let writer = scope.spawn(move || -> Result<()> {
-            let mut failed = None;
-            loop {
-                match rx.recv_timeout(Duration::from_millis(5)) {
-                    Ok((c, mut records)) if failed.is_none() => {
-                        records.sort_by_key(|r| (r.chain, r.index));
-                        let done = jobs::write_grid_part(&sd.dir, &part(c), s, &records, &[])
-                            .and_then(|files| sd.finish(c, &files).map(|()| files));
-                        match done {
-                            Ok(files) => {
-                                records.iter().for_each(|x| report.summary.add(x));
-                                report.summary.files.extend(files);
-                                report.chunks_written += 1;
-                                (o.progress)(Event::Chunk { id: c });
-                            }
-                            Err(e) => {
-                                failed = Some(e);
-                                halt.store(true, Ordering::Relaxed);
-                            }
+    let mut failed = None;
+    std::thread::scope(|scope| {
+        // The lanes run on their own thread (and rayon's) and this one
+        // writes, so every file of the directory is written by the thread
+        // that opened it. The lanes' thread owns `tx`: when it ends, even
+        // by a panic, the writer's loop ends.
+        let lanes = scope.spawn(move || {
+            let mut next = 0;
+            while next < todo.len() && !halt.load(Ordering::Relaxed) {
+                let mut chains = Vec::new();
+                // Cases still to come, by chunk, and those already in.
+                let mut open = BTreeMap::new();
+                while next < todo.len() && (open.is_empty() || chains.len() < most) {
+                    let c = todo[next];
+                    let mine = plan::grid_chunk_chains(s, chunks[c].clone());
+                    let cases = mine.iter().map(|ch| ch.points.len()).sum::<usize>();
+                    open.insert(c, (cases, Vec::new()));
+                    chains.extend(mine);
+                    next += 1;
+                }
+                let open = Mutex::new(open);
+                run_until::<crate::lanes::Wide, _>(
+                    model,
+                    &s.settings,
+                    &chains,
+                    o.threads,
+                    &|r| {
+                        let c = chunk_of(r.chain);
+                        let done = {
+                            let mut open = open.lock().expect("no panic holds the lock");
+                            let (left, records) = open.get_mut(&c).expect("a chunk of this wave");
+                            records.push(r);
+                            *left -= 1;
+                            (*left == 0).then(|| open.remove(&c).expect("just seen").1)
+                        };
+                        if let Some(records) = done {
+                            // Fails only when the writer has stopped; then
+                            // the run halts and this chunk is not finished.
+                            let _ = tx.send((c, records));
+                        }
+                        (o.progress)(Event::Case);
+                    },
+                    halt,
+                );
+            }
+        });
+        loop {
+            match rx.recv_timeout(Duration::from_millis(5)) {
+                Ok((c, mut records)) if failed.is_none() => {
+                    records.sort_by_key(|r| (r.chain, r.index));
+                    let done = jobs::write_grid_part(&sd.dir, &part(c), s, &records, &[])
+                        .and_then(|files| sd.finish(c, &files).map(|()| files));
+                    match done {
+                        Ok(files) => {
+                            records.iter().for_each(|x| out.summary.add(x));
+                            out.summary.files.extend(files);
+                            out.chunks_written += 1;
+                            (o.progress)(Event::Chunk { id: c });
+                        }
+                        Err(e) => {
+                            failed = Some(e);
+                            halt.store(true, Ordering::Relaxed);
                         }
                     }
-                    // After a failure the rest is drained, unwritten.
-                    Ok(_) | Err(RecvTimeoutError::Timeout) => {}
-                    Err(RecvTimeoutError::Disconnected) => break,
                 }
-                if o.stop.load(Ordering::Relaxed) {
-                    halt.store(true, Ordering::Relaxed);
-                }
+                // After a failure the rest is drained, unwritten.
+                Ok(_) | Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => break,
             }
-            failed.map_or(Ok(()), Err)
-        });
-        let mut next = 0;
-        while next < todo.len() && !halt.load(Ordering::Relaxed) {
-            let mut chains = Vec::new();
-            // Cases still to come, by chunk, and those already in.
-            let mut open = BTreeMap::new();
-            while next < todo.len() && (open.is_empty() || chains.len() < most) {
-                let c = todo[next];
-                let mine = plan::grid_chunk_chains(s, chunks[c].clone());
-                let cases = mine.iter().map(|ch| ch.points.len()).sum::<usize>();
-                open.insert(c, (cases, Vec::new()));
-                chains.extend(mine);
-                next += 1;
+            if o.stop.load(Ordering::Relaxed) {
+                halt.store(true, Ordering::Relaxed);
             }
-            let open = Mutex::new(open);
-            run_until::<crate::lanes::Wide, _>(
-                model,
-                &s.settings,
-                &chains,
-                o.threads,
-                &|r| {
-                    let c = chunk_of(r.chain);
-                    let done = {
-                        let mut open = open.lock().expect("no panic holds the lock");
-                        let (left, records) = open.get_mut(&c).expect("a chunk of this wave");
-                        records.push(r);
-                        *left -= 1;
-                        (*left == 0).then(|| open.remove(&c).expect("just seen").1)
-                    };
-                    if let Some(records) = done {
-                        // Fails only when the writer has stopped; then the
-                        // run halts and this chunk is not finished anyway.
-                        let _ = tx.send((c, records));
-                    }
-                    (o.progress)(Event::Case);
-                },
-                halt,
-            );
         }
-        drop(tx);
-        writer.join().expect("the writer does not panic")
+        lanes.join().expect("the lanes do not panic");
     });
-    written?;
-    out.interrupted = o.stop.load(Ordering::Relaxed);
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    // Chunks left undone mean a stop.
+    out.interrupted = out.chunks_written < todo.len();
     Ok(())
 }
 
