@@ -121,20 +121,27 @@ fn kill_9_at_several_points_then_resume_gives_the_same_tables() {
     std::fs::remove_dir_all(&d).unwrap();
 }
 
-#[test]
-fn ctrl_c_stops_cleanly_and_says_how_to_resume() {
-    let d = workdir("sigint");
-    run_ok(scan(&d, "whole", &[]));
-    let mut child = scan(&d, "int", &[]).spawn().unwrap();
-    wait_for_chunks(&mut child, &d.join("int"), 1);
+/// Ctrl-C (SIGINT) to a running `child`, which must then exit with code
+/// 130; returns its stderr.
+fn interrupt(child: Child) -> String {
     let ok = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
         .unwrap();
     assert!(ok.success());
     let o = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert_eq!(o.status.code(), Some(130), "{err}");
+    err
+}
+
+#[test]
+fn ctrl_c_stops_cleanly_and_says_how_to_resume() {
+    let d = workdir("sigint");
+    run_ok(scan(&d, "whole", &[]));
+    let mut child = scan(&d, "int", &[]).spawn().unwrap();
+    wait_for_chunks(&mut child, &d.join("int"), 1);
+    let err = interrupt(child);
     assert!(
         err.contains("resume with") && err.contains("--resume"),
         "{err}"
@@ -367,14 +374,7 @@ fn a_streamed_grid_killed_or_stopped_resumes_to_the_tables_of_one_run() {
     let out = d.join("int");
     let mut child = grid(&out, &["--threads", "2"]).spawn().unwrap();
     wait_for_chunks(&mut child, &out, 2);
-    let ok = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(ok.success());
-    let o = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(130), "{err}");
+    interrupt(child);
     let left = finished(&out);
     assert!((2..8).contains(&left), "{left} chunks kept");
     check_tables(&out, &GRID_TABLES, None);
