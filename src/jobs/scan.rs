@@ -3,8 +3,8 @@
 //! A scenario's work is cut into chunks ([`crate::plan::chunks`]: lines of a
 //! sweep map, or cases of a grid) whose ids depend only on the scenario.
 //! A grid without starts streams: the chains of many chunks go to the lanes
-//! as one queue, and a writer thread writes each chunk as soon as its last
-//! case is in. Sweep maps and grids with starts, whose chunks are analysed
+//! as one queue (on threads of their own), and the calling thread writes
+//! each chunk as soon as its last case is in. Sweep maps and grids with starts, whose chunks are analysed
 //! after they run, go in waves large enough to keep every lane of every
 //! thread busy. Either way each finished chunk is written as its own Parquet
 //! files (`DIR/<table>/chunk-NNNNNN.parquet`, under temporary names, then
@@ -321,8 +321,8 @@ type Finished<P> = (usize, Vec<CaseRecord<P>>);
 /// Run a grid without starts as one stream of chunks: the chains of many
 /// chunks (a wave of up to [`STREAM_WAVE_CASES`] cases, and at most half of
 /// what [`Scenario::held_cases`] allows, since a wave's records may all be
-/// held at once) go to the lanes as one queue, and a writer thread writes each
-/// chunk and lists it in the manifest as soon as its last case is in. So the
+/// held at once) go to the lanes as one queue, and the calling thread writes
+/// each chunk and lists it in the manifest as soon as its last case is in. So the
 /// lanes never wait for the slowest case of a chunk or for a chunk's files,
 /// and a stopped run keeps every chunk that was finished before the stop.
 fn stream_grid<M: Model>(
