@@ -4,13 +4,14 @@
 //! sweep map, or cases of a grid) whose ids depend only on the scenario.
 //! A grid without starts streams: the chains of many chunks go to the lanes
 //! as one queue (on threads of their own), and the calling thread writes
-//! each chunk as soon as its last case is in. Sweep maps and grids with starts, whose chunks are analysed
-//! after they run, go in waves large enough to keep every lane of every
-//! thread busy. Either way each finished chunk is written as its own Parquet
-//! files (`DIR/<table>/chunk-NNNNNN.parquet`, under temporary names, then
-//! renamed) and only then listed in the shard's manifest
-//! ([`crate::io::manifest`]). Memory is bounded by a wave, not by the scan. A run skips the chunks listed as
-//! finished (`resume`), takes only every n-th chunk (`shard i/n`), and when
+//! each chunk as soon as its last case is in. Sweep maps and grids with
+//! starts, whose chunks are analysed after they run, go in waves large
+//! enough to keep every lane of every thread busy. Either way each finished
+//! chunk is written as its own Parquet files
+//! (`DIR/<table>/chunk-NNNNNN.parquet`, under temporary names, then renamed)
+//! and only then listed in the shard's manifest ([`crate::io::manifest`]).
+//! Memory is bounded by a wave, not by the scan. A run skips the chunks
+//! listed as finished (`resume`), takes only every n-th chunk (`shard i/n`), and when
 //! `stop` is set discards the chunks in flight, so the directory always holds
 //! whole chunks and a consistent manifest.
 
@@ -246,30 +247,26 @@ pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &RunOptions) -> Result<RunR
                     out.refine_cases += r.refine_cases;
                     write_sweep_wave(s, &mut sd, &wave, &chunks, r, &mut out, o)?
                 }
+                // A grid here has starts (without, it streams).
                 None => {
-                    let found = if s.starts > 0 {
-                        let points: Vec<crate::analysis::starts::Point<M::Params>> = records
-                            .iter()
-                            .map(|r| crate::analysis::starts::Point {
-                                params: r.params.clone(),
-                                anchors: vec![r],
-                            })
-                            .collect();
-                        let Some(f) = crate::analysis::starts::run(
-                            &model,
-                            &s.settings,
-                            &points,
-                            s.starts,
-                            o.threads,
-                            o.stop,
-                            &|| (o.progress)(Event::Case),
-                        ) else {
-                            out.interrupted = true;
-                            break;
-                        };
-                        f
-                    } else {
-                        Vec::new()
+                    let points: Vec<crate::analysis::starts::Point<M::Params>> = records
+                        .iter()
+                        .map(|r| crate::analysis::starts::Point {
+                            params: r.params.clone(),
+                            anchors: vec![r],
+                        })
+                        .collect();
+                    let Some(found) = crate::analysis::starts::run(
+                        &model,
+                        &s.settings,
+                        &points,
+                        s.starts,
+                        o.threads,
+                        o.stop,
+                        &|| (o.progress)(Event::Case),
+                    ) else {
+                        out.interrupted = true;
+                        break;
                     };
                     write_grid_wave(s, &mut sd, &wave, &chunks, (records, found), &mut out, o)?
                 }
@@ -322,8 +319,8 @@ type Finished<P> = (usize, Vec<CaseRecord<P>>);
 /// chunks (a wave of up to [`STREAM_WAVE_CASES`] cases, and at most half of
 /// what [`Scenario::held_cases`] allows, since a wave's records may all be
 /// held at once) go to the lanes as one queue, and the calling thread writes
-/// each chunk and lists it in the manifest as soon as its last case is in. So the
-/// lanes never wait for the slowest case of a chunk or for a chunk's files,
+/// each chunk and lists it in the manifest as soon as its last case is in.
+/// So the lanes never wait for the slowest case of a chunk or for a chunk's files,
 /// and a stopped run keeps every chunk that was finished before the stop.
 fn stream_grid<M: Model>(
     s: &Scenario<M>,
@@ -391,15 +388,8 @@ fn stream_grid<M: Model>(
             match rx.recv_timeout(Duration::from_millis(5)) {
                 Ok((c, mut records)) if failed.is_none() => {
                     records.sort_by_key(|r| (r.chain, r.index));
-                    let done = jobs::write_grid_part(&sd.dir, &part(c), s, &records, &[])
-                        .and_then(|files| sd.finish(c, &files).map(|()| files));
-                    match done {
-                        Ok(files) => {
-                            records.iter().for_each(|x| out.summary.add(x));
-                            out.summary.files.extend(files);
-                            out.chunks_written += 1;
-                            (o.progress)(Event::Chunk { id: c });
-                        }
+                    match write_grid_chunk(s, sd, c, &records, &[], out, o) {
+                        Ok(()) => out.chunks_written += 1,
                         Err(e) => {
                             failed = Some(e);
                             halt.store(true, Ordering::Relaxed);
@@ -521,14 +511,29 @@ fn write_grid_wave<M: Model>(
         } else {
             keep.iter().map(|&i| found[i].clone()).collect()
         };
-        let files = jobs::write_grid_part(&sd.dir, &part(c), s, &mine, &mine_found)?;
-        sd.finish(c, &files)?;
-        mine.iter().for_each(|x| out.summary.add(x));
-        out.summary.starts += mine_found.iter().map(|f| f.starts.len()).sum::<usize>();
-        out.summary.files.extend(files);
-        (o.progress)(Event::Chunk { id: c });
+        write_grid_chunk(s, sd, c, &mine, &mine_found, out, o)?;
     }
     Ok(wave.len())
+}
+
+/// Write grid chunk `c` (its records in order, with what their starts
+/// found), list it in the manifest and count it in the report.
+fn write_grid_chunk<M: Model>(
+    s: &Scenario<M>,
+    sd: &mut ScanDir,
+    c: usize,
+    records: &[CaseRecord<M::Params>],
+    found: &[crate::analysis::starts::PointStarts<M::Params>],
+    out: &mut RunReport,
+    o: &RunOptions,
+) -> Result<()> {
+    let files = jobs::write_grid_part(&sd.dir, &part(c), s, records, found)?;
+    sd.finish(c, &files)?;
+    records.iter().for_each(|x| out.summary.add(x));
+    out.summary.starts += found.iter().map(|f| f.starts.len()).sum::<usize>();
+    out.summary.files.extend(files);
+    (o.progress)(Event::Chunk { id: c });
+    Ok(())
 }
 
 /// The number of chunks of shard `(i, n)` among `total`, without listing
