@@ -22,8 +22,8 @@ Tools, each at rtol = atol over a range of tolerances:
 
 Tolerances (rtol = atol): gearscan 1e-4 … 1e-11 in half decades, Boost
 dopri5 1e-4 … 1e-11, bulirsch_stoer 1e-5 … 1e-12, fehlberg78 1e-4 … 1e-12
-every second decade, SciPy RK45 1e-4 … 1e-8 and DOP853 1e-4 … 1e-10 every
-second decade (--tols gives all tools one list). Each point is one run
+every second decade, SciPy RK45 1e-4 … 1e-8 and DOP853 1e-4 … 1e-10 (--tols
+gives all tools one list). Each point is one run
 (--repeat N: the median of N), so timings are as noisy as the machine.
 
 Every tool reports per case x_rms over the record (from the same quadratures,
@@ -105,12 +105,15 @@ def tool_list(a, have):
     # Fewer points where a run is dear or its error stops falling: fehlberg78's
     # error stalls near 1e-5 (its error estimate looks only at a step's ends,
     # so a backlash kink inside a step goes unseen); Bulirsch–Stoer's 1e-12
-    # run is the reference's; SciPy costs ~1000× gearscan.
+    # run is the reference's. SciPy (~1000× gearscan, but on 16 cases) runs
+    # every decade: its error on 14 periodic cases falls unevenly, and a chord
+    # over two decades misread its time at error 1e-5 by a third
+    # (docs/PERFORMANCE.md, section 18).
     tools += [("Boost dopri5", "boost", "dopri5", decades(4, 11)),
               ("Boost fehlberg78", "boost", "fehlberg78", decades(4, 12)[::2]),
               ("Boost bulirsch_stoer", "boost", "bulirsch_stoer", decades(5, 12)),
-              ("SciPy RK45", "scipy", "RK45", decades(4, 8)[::2]),
-              ("SciPy DOP853", "scipy", "DOP853", decades(4, 10)[::2])]
+              ("SciPy RK45", "scipy", "RK45", decades(4, 8)),
+              ("SciPy DOP853", "scipy", "DOP853", decades(4, 10))]
     if a.tols:
         lo, hi, n = a.tols.split(":")
         tols = list(np.logspace(math.log10(float(lo)), math.log10(float(hi)), int(n)))
