@@ -40,6 +40,9 @@ chaotic) of max(relative x_rms error, |Δ(x, x′)| / |(x, x′)_ref|). Times at
 equal error are interpolated in log–log along each tool's Pareto front; a
 level between the fastest run's error and the largest error of the tool's
 runs takes the fastest run's time (it reaches a smaller error already).
+SciPy's error is that quantile over its own few cases, so its ratios are also
+printed at equal error on those cases: gearscan's error over the same cases,
+its time still that of the whole run.
 
     python3 scripts/work_precision.py              # the full diagram and tables (~12 min on 2 idle cores)
     python3 scripts/work_precision.py --smoke      # < 1 min; exit 1 if gearscan's error or the references are off
@@ -356,8 +359,11 @@ def bench(a, tmp):
                         mask = periodic & in_sub
                     walls.append(wall)
                 wall = statistics.median(walls)
-                e = case_errors(res, ref)[mask]
+                e_all = case_errors(res, ref)
+                e = e_all[mask]
                 rows.append({"tool": name, "rtol": tol, "wall_s": wall, "error": quantile(e, a.quantile),
+                             # the same quantile over SciPy's cases, to compare with SciPy on its cases
+                             "error_sub": quantile(e_all[periodic & in_sub], a.quantile),
                              "max_error": float(e.max()) if e.size else math.nan,
                              "failed": int((~np.isfinite(e)).sum()), "compared": int(e.size),
                              "steps_per_case": float(np.nanmean(res["steps_all"]))})
@@ -402,6 +408,25 @@ def report(a, pts, tools, n, n_per, n_sub, periodic, in_sub, e_refs):
         for p in peers + [x for x in gs_names if x != g]:
             r = [tp / tg for tp, tg in zip(at[p], at[g])]
             print(f"{p:{w}s} " + " ".join(f"{x:9.2f}" if math.isfinite(x) else f"{'-':>9s}" for x in r))
+
+    # SciPy's error is a quantile over its few cases only; at equal error on those
+    # same cases, gearscan's fronts are its error there (its time stays the full run's).
+    scipy = [p for p in peers if p.startswith("SciPy")]
+    if scipy:
+        sub_fronts = {nm: pareto(list(zip(g["error_sub"], g["wall_s"]))) for nm, g in pts.groupby("tool")}
+        sub_worst = {nm: float(g["error_sub"].max()) for nm, g in pts.groupby("tool")}
+        sub_at = {nm: [time_at(sub_fronts.get(nm, []), lv, sub_worst.get(nm, math.nan)) for lv in levels]
+                  for nm in gs_names}
+        print(f"\nthe same on SciPy's {int((periodic & in_sub).sum())} periodic cases: error there for every tool, "
+              f"gearscan's time that of its run over all {n}; wall s at equal error")
+        print(f"{'tool':{w}s} " + " ".join(f"{lv:>9.0e}" for lv in levels))
+        for nm in gs_names:
+            print(f"{nm:{w}s} " + " ".join(f"{t:9.2f}" if math.isfinite(t) else f"{'-':>9s}" for t in sub_at[nm]))
+        for g in gs_names:
+            print(f"SciPy time / {g} time at equal error on SciPy's cases")
+            for p in scipy:
+                r = [tp / tg for tp, tg in zip(at[p], sub_at[g])]
+                print(f"{p:{w}s} " + " ".join(f"{x:9.2f}" if math.isfinite(x) else f"{'-':>9s}" for x in r))
 
     def one(tool, tol):
         m = pts[(pts["tool"] == tool) & np.isclose(pts["rtol"], tol, rtol=1e-9, atol=0)]
