@@ -61,7 +61,8 @@ def main() -> int:
     a = p.parse_args()
     args = (GRID if a.grid else ["scan"]) + list(a.scan_args)
     if a.smoke:
-        args += ["--omega", "0.7:0.9:41", "--line", "f_p", "--values", "0.161:0.181:4"] if not a.grid else []
+        if not a.grid:
+            args += ["--omega", "0.7:0.9:41", "--line", "f_p", "--values", "0.161:0.181:4"]
         a.repeat = 1
     bins = {"this": a.binary} | ({"baseline": a.baseline} if a.baseline else {})
     times = {(b, t): [] for b in bins for t in (1, 2)}
@@ -73,11 +74,7 @@ def main() -> int:
                     times[b, threads].append(run(binary, args, threads, Path(tmp) / f"{b}-t{threads}-{r}"))
         first = Path(tmp) / "this-t1-0"
         cases = len(pd.read_parquet(first / "cases"))
-        same = all(
-            table(first, t).equals(table(Path(tmp) / f"{b}-t{th}-0", t))
-            for t in tables for b in bins for th in (1, 2)
-            if b == "this"
-        )
+        same = all(table(first, t).equals(table(Path(tmp) / "this-t2-0", t)) for t in tables)
     med = {k: statistics.median(v) for k, v in times.items()}
     print(f"{' '.join(args)}: {cases} cases, {a.repeat} run(s) each")
     for b, binary in bins.items():

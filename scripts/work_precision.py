@@ -390,43 +390,54 @@ def report(a, pts, tools, n, n_per, n_sub, periodic, in_sub, e_refs):
     names = [t[0] for t in tools]
     gs_names = [nm for nm in names if nm.startswith("gearscan")]
     peers = [nm for nm in names if not nm.startswith("gearscan")]
-    fronts = {nm: pareto(list(zip(g["error"], g["wall_s"]))) for nm, g in pts.groupby("tool")}
     levels = [10.0 ** -k for k in range(4, 10)]
-    worst = {nm: float(g["error"].max()) for nm, g in pts.groupby("tool")}
-    at = {nm: [time_at(fronts.get(nm, []), lv, worst.get(nm, math.nan)) for lv in levels] for nm in names}
 
+    def times(col, of):
+        """Wall time at each level along each tool's front of error column `col`."""
+        groups = dict(list(pts.groupby("tool")))
+        out = {}
+        for nm in of:
+            g = groups.get(nm)
+            front = pareto(list(zip(g[col], g["wall_s"]))) if g is not None else []
+            worst = float(g[col].max()) if g is not None else math.nan
+            out[nm] = [time_at(front, lv, worst) for lv in levels]
+        return out
+
+    w = max(len(nm) for nm in names)
+
+    def header(label):
+        print(f"{label:{w}s} " + " ".join(f"{lv:>9.0e}" for lv in levels))
+
+    def row(nm, xs):
+        print(f"{nm:{w}s} " + " ".join(f"{x:9.2f}" if math.isfinite(x) else f"{'-':>9s}" for x in xs))
+
+    at = times("error", names)
     print(f"\nwall s at equal error (q{a.quantile * 100:g} over the periodic cases; SciPy's extrapolated from "
           f"{int((periodic & in_sub).sum())} periodic of its {n_sub} cases to {n}), interpolated along each tool's "
           "Pareto front (a level above the fastest run's error: that run's time); '-' outside the tool's errors")
-    w = max(len(nm) for nm in names)
-    print(f"{'tool':{w}s} " + " ".join(f"{lv:>9.0e}" for lv in levels))
+    header("tool")
     for nm in names:
-        print(f"{nm:{w}s} " + " ".join(f"{t:9.2f}" if math.isfinite(t) else f"{'-':>9s}" for t in at[nm]))
+        row(nm, at[nm])
     for g in gs_names:
         print(f"\npeer time / {g} time at equal error")
-        print(f"{'peer':{w}s} " + " ".join(f"{lv:>9.0e}" for lv in levels))
+        header("peer")
         for p in peers + [x for x in gs_names if x != g]:
-            r = [tp / tg for tp, tg in zip(at[p], at[g])]
-            print(f"{p:{w}s} " + " ".join(f"{x:9.2f}" if math.isfinite(x) else f"{'-':>9s}" for x in r))
+            row(p, [tp / tg for tp, tg in zip(at[p], at[g])])
 
     # SciPy's error is a quantile over its few cases only; at equal error on those
     # same cases, gearscan's fronts are its error there (its time stays the full run's).
     scipy = [p for p in peers if p.startswith("SciPy")]
     if scipy:
-        sub_fronts = {nm: pareto(list(zip(g["error_sub"], g["wall_s"]))) for nm, g in pts.groupby("tool")}
-        sub_worst = {nm: float(g["error_sub"].max()) for nm, g in pts.groupby("tool")}
-        sub_at = {nm: [time_at(sub_fronts.get(nm, []), lv, sub_worst.get(nm, math.nan)) for lv in levels]
-                  for nm in gs_names}
+        sub_at = times("error_sub", gs_names)
         print(f"\nthe same on SciPy's {int((periodic & in_sub).sum())} periodic cases: error there for every tool, "
               f"gearscan's time that of its run over all {n}; wall s at equal error")
-        print(f"{'tool':{w}s} " + " ".join(f"{lv:>9.0e}" for lv in levels))
+        header("tool")
         for nm in gs_names:
-            print(f"{nm:{w}s} " + " ".join(f"{t:9.2f}" if math.isfinite(t) else f"{'-':>9s}" for t in sub_at[nm]))
+            row(nm, sub_at[nm])
         for g in gs_names:
             print(f"SciPy time / {g} time at equal error on SciPy's cases")
             for p in scipy:
-                r = [tp / tg for tp, tg in zip(at[p], sub_at[g])]
-                print(f"{p:{w}s} " + " ".join(f"{x:9.2f}" if math.isfinite(x) else f"{'-':>9s}" for x in r))
+                row(p, [tp / tg for tp, tg in zip(at[p], sub_at[g])])
 
     def one(tool, tol):
         m = pts[(pts["tool"] == tool) & np.isclose(pts["rtol"], tol, rtol=1e-9, atol=0)]
