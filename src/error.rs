@@ -58,6 +58,16 @@ pub enum Error {
 /// The library's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
+/// `v` as a message shows it: the shortest text that reads back as `v`, in
+/// exponent form beyond 1e16 or below 1e-5 (`1e300`, not 301 digits).
+pub fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-5..1e16).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
+}
+
 /// `text` with every control character (newline, carriage return, escape,
 /// …) written as an escape (`\n`, `\u{1b}`), so that a name or path a user
 /// gave cannot split a one-line message or drive the terminal.
@@ -113,6 +123,21 @@ mod tests {
             " (did you mean `k_a1`?)"
         );
         assert_eq!(super::nearest("zzzzzzzz", ["xi"]), "");
+    }
+
+    #[test]
+    fn numbers_are_short() {
+        use super::num;
+        assert_eq!(num(1e300), "1e300");
+        assert_eq!(num(1e-20), "1e-20");
+        assert_eq!(num(-2.5e-7), "-2.5e-7");
+        assert_eq!(num(0.5), "0.5");
+        assert_eq!(num(3.0), "3");
+        assert_eq!(num(0.0), "0");
+        assert_eq!(num(f64::NAN), "NaN");
+        for v in [1e300, 1e-20, -2.5e-7, 0.1, 123.456] {
+            assert_eq!(num(v).parse::<f64>().unwrap(), v);
+        }
     }
 
     #[test]

@@ -74,7 +74,12 @@ pub fn point<M: Model>(
     }
     let shown: Vec<String> = M::headline()
         .iter()
-        .map(|n| format!("{n} = {}", p.get(n).unwrap_or(f64::NAN)))
+        .map(|n| {
+            format!(
+                "{n} = {}",
+                gearscan::error::num(p.get(n).unwrap_or(f64::NAN))
+            )
+        })
         .collect();
     let labels: Vec<String> = M::labels(&s.model)
         .into_iter()

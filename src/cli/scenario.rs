@@ -530,7 +530,7 @@ impl ContinueArgs {
             if !(d > 0.0 && d.is_finite()) {
                 return Err(Error::InvalidValue {
                     name: "--ds-max".into(),
-                    value: d.to_string(),
+                    value: gearscan::error::num(d),
                     why: "must be positive".into(),
                 });
             }
@@ -559,7 +559,7 @@ impl ContinueArgs {
             if !(o.lo..=o.hi).contains(&v) {
                 return Err(Error::InvalidValue {
                     name: "--seed".into(),
-                    value: v.to_string(),
+                    value: gearscan::error::num(v),
                     why: format!("outside {range_flag} {text}"),
                 });
             }

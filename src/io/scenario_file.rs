@@ -336,7 +336,7 @@ impl File {
             if !(c.ds_max > 0.0 && c.ds_max.is_finite()) {
                 return Err(Error::InvalidValue {
                     name: "continuation.ds_max".into(),
-                    value: c.ds_max.to_string(),
+                    value: crate::error::num(c.ds_max),
                     why: "must be positive".into(),
                 });
             }

@@ -36,7 +36,7 @@ pub fn seed_at<M: Model>(
         .expect("one chain gives one record");
     let refuse = |why: String| Error::InvalidValue {
         name: "--seed".into(),
-        value: value.to_string(),
+        value: crate::error::num(value),
         why,
     };
     if r.status != Status::Ok {

@@ -147,7 +147,7 @@ impl<P: Fields> Named for P {
             if !v.is_finite() {
                 return Err(Error::InvalidValue {
                     name: n.into(),
-                    value: v.to_string(),
+                    value: crate::error::num(v),
                     why: "parameters must be finite".into(),
                 });
             }
@@ -155,7 +155,7 @@ impl<P: Fields> Named for P {
         match self.problem() {
             Some((name, v, why)) => Err(Error::InvalidValue {
                 name: name.into(),
-                value: v.to_string(),
+                value: crate::error::num(v),
                 why: why.into(),
             }),
             None => Ok(()),

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, num};
 
 /// `start:stop:count` (count points, both ends included) or a single value.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -62,7 +62,7 @@ impl Range {
     pub fn check(&self, name: &str) -> Result<()> {
         let err = |why: String| Error::InvalidValue {
             name: name.into(),
-            value: format!("{}:{}:{}", self.start, self.stop, self.count),
+            value: format!("{}:{}:{}", num(self.start), num(self.stop), self.count),
             why,
         };
         if !(self.start.is_finite() && self.stop.is_finite()) {

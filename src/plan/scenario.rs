@@ -234,7 +234,7 @@ impl<M: Model> Scenario<M> {
                 if !val.is_finite() {
                     return Err(Error::InvalidValue {
                         name: name.into(),
-                        value: val.to_string(),
+                        value: crate::error::num(val),
                         why: "the initial state must be finite".into(),
                     });
                 }
@@ -277,7 +277,7 @@ impl<M: Model> Scenario<M> {
             {
                 return Err(Error::InvalidValue {
                     name: "refine".into(),
-                    value: w.to_string(),
+                    value: crate::error::num(w),
                     why: "the refinement width must be a number > 0".into(),
                 });
             }
@@ -479,13 +479,13 @@ pub fn validate_settings(s: &Settings) -> Result<()> {
         Method::Dp54 { rtol, atol } | Method::Vern7 { rtol, atol } => {
             for (name, v) in [("rtol", rtol), ("atol", atol)] {
                 if !(v.is_finite() && v > 0.0 && v < 1.0) {
-                    return bad(name, v.to_string(), "a tolerance must be in (0, 1)");
+                    return bad(name, crate::error::num(v), "a tolerance must be in (0, 1)");
                 }
             }
             if rtol < 1e-14 {
                 return bad(
                     "rtol",
-                    rtol.to_string(),
+                    crate::error::num(rtol),
                     "below 1e-14 the step size underflows",
                 );
             }
@@ -518,7 +518,7 @@ pub fn validate_settings(s: &Settings) -> Result<()> {
     {
         return bad(
             "coarse-transient",
-            t.to_string(),
+            crate::error::num(t),
             "a tolerance in (0, 0.1], `auto` or `off`",
         );
     }
@@ -538,7 +538,7 @@ pub fn validate_settings(s: &Settings) -> Result<()> {
         ("diverge-limit", s.diverge_limit),
     ] {
         if !(v.is_finite() && v > 0.0) {
-            return bad(name, v.to_string(), "must be a finite number > 0");
+            return bad(name, crate::error::num(v), "must be a finite number > 0");
         }
     }
     Ok(())

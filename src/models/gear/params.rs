@@ -247,7 +247,7 @@ fn check_value(name: &str, value: f64) -> Result<()> {
     let bad = |why: &str| {
         Err(Error::InvalidValue {
             name: name.into(),
-            value: value.to_string(),
+            value: crate::error::num(value),
             why: why.into(),
         })
     };
