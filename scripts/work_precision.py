@@ -18,13 +18,14 @@ Tools, each at rtol = atol over a range of tolerances:
     and its bulirsch_stoer (scripts/peers/gear_odeint.cpp --stepper, Odeint's
     error norm, OpenMP over cases), built as bench_peers.py builds it;
   * SciPy `solve_ivp` RK45 and DOP853 on an evenly spread subset of the cases
-    (16), one process per thread, the time extrapolated to the whole set.
+    (128), one process per thread, the time extrapolated to the whole set.
 
 Tolerances (rtol = atol): gearscan 1e-4 … 1e-11 in half decades, Boost
 dopri5 1e-4 … 1e-11, bulirsch_stoer 1e-5 … 1e-12, fehlberg78 1e-4 … 1e-12
 every second decade, SciPy RK45 1e-4 … 1e-8 and DOP853 1e-4 … 1e-10 (--tols
-gives all tools one list). Each point is one run
-(--repeat N: the median of N), so timings are as noisy as the machine.
+gives all tools one list). Each point is one run (--repeat N: the median of
+N for gearscan and Boost; a SciPy point, 15–100 s, runs once), so timings are
+as noisy as the machine.
 
 Every tool reports per case x_rms over the record (from the same quadratures,
 see bench_peers.py) and the state (x, x′) at the record's end,
@@ -40,11 +41,13 @@ chaotic) of max(relative x_rms error, |Δ(x, x′)| / |(x, x′)_ref|). Times at
 equal error are interpolated in log–log along each tool's Pareto front; a
 level between the fastest run's error and the largest error of the tool's
 runs takes the fastest run's time (it reaches a smaller error already).
-SciPy's error is that quantile over its own few cases, so its ratios are also
+SciPy's error is that quantile over its own cases, so its ratios are also
 printed at equal error on those cases: gearscan's error over the same cases,
-its time still that of the whole run.
+its time still that of the whole run. (16 cases, the default until
+2026-12-24, were too few: the quantile was their maximum, and they were
+cheaper and easier for SciPy than the grid; docs/PERFORMANCE.md, section 19.)
 
-    python3 scripts/work_precision.py              # the full diagram and tables (~12 min on 2 idle cores)
+    python3 scripts/work_precision.py              # the full diagram and tables (~15 min on 2 idle cores; --repeat 3: ~25 min)
     python3 scripts/work_precision.py --smoke      # < 1 min; exit 1 if gearscan's error or the references are off
     python3 scripts/work_precision.py --exe PATH --csv   # another gearscan binary; raw points to a CSV
 
@@ -108,10 +111,9 @@ def tool_list(a, have):
     # Fewer points where a run is dear or its error stops falling: fehlberg78's
     # error stalls near 1e-5 (its error estimate looks only at a step's ends,
     # so a backlash kink inside a step goes unseen); Bulirsch–Stoer's 1e-12
-    # run is the reference's. SciPy (~1000× gearscan, but on 16 cases) runs
-    # every decade: its error on 14 periodic cases falls unevenly, and a chord
-    # over two decades misread its time at error 1e-5 by a third
-    # (docs/PERFORMANCE.md, section 18).
+    # run is the reference's. SciPy (~5000× gearscan, so on a subset) runs
+    # every decade: a chord over two decades misread its time at error 1e-5
+    # by a third (docs/PERFORMANCE.md, section 18).
     tools += [("Boost dopri5", "boost", "dopri5", decades(4, 11)),
               ("Boost fehlberg78", "boost", "fehlberg78", decades(4, 12)[::2]),
               ("Boost bulirsch_stoer", "boost", "bulirsch_stoer", decades(5, 12)),
@@ -253,8 +255,8 @@ def main():
     ap.add_argument("--transient", type=int, default=200)
     ap.add_argument("--record", type=int, default=50)
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--repeat", type=int, default=1, help="runs of every point; the median wall time is used")
-    ap.add_argument("--scipy-cases", type=int, default=16, help="evenly spread subset run by SciPy")
+    ap.add_argument("--repeat", type=int, default=1, help="runs of every gearscan and Boost point; the median wall time is used (SciPy: one)")
+    ap.add_argument("--scipy-cases", type=int, default=128, help="evenly spread subset run by SciPy")
     ap.add_argument("--tols", help="LO:HI:N log-spaced tolerances for every tool instead of their defaults")
     ap.add_argument("--tools", help="comma-separated parts of tool names to run (e.g. 'crossing,boost dopri5')")
     ap.add_argument("--quantile", type=float, default=0.95, help="quantile of the per-case errors that is the error")
@@ -341,7 +343,8 @@ def bench(a, tmp):
         for name, kind, spec, tols in tools:
             for tol in tols:
                 walls = []
-                for _ in range(a.repeat):
+                # A SciPy point takes 15–100 s: one run, its noise a small part of it.
+                for _ in range(1 if kind == "scipy" else a.repeat):
                     if kind == "gearscan":
                         wall, res = run_gearscan(a, spec, tol, tmp / "run")
                         res = res.rename(columns={"x_end": "x_end_case", "x_end_strobe": "x_end",
