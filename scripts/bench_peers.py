@@ -292,7 +292,7 @@ def bench(a, tmp):
     sp_steps = float(np.mean([(r["nfev"] - 2) / 6 for r in sp]))
     rows.append((f"SciPy RK45, {a.threads} processes", a.threads, len(sub), sp_wall, gs_rate / sp_rate,
                  agreement["SciPy RK45"], vs(sp_x, ref), sp_steps))
-    rows.append(("SciPy RK45, per core (sum of solve_ivp)", 1, len(sub), sp_cpu, gs_rate / (len(sub) / sp_cpu),
+    rows.append(("SciPy RK45, 1 process (sum of solve_ivp)", 1, len(sub), sp_cpu, gs_rate / (len(sub) / sp_cpu),
                  None, None, None))
 
     def fmt(v):
