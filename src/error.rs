@@ -60,7 +60,9 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 /// `v` as a message shows it: the shortest text that reads back as `v`, in
 /// exponent form beyond 1e16 or below 1e-5 (`1e300`, not 301 digits).
-pub fn num(v: f64) -> String {
+/// Every digit stays, so a message names the value the user gave; figure
+/// labels round instead (`plot::num`).
+pub fn exact(v: f64) -> String {
     if v != 0.0 && v.is_finite() && !(1e-5..1e16).contains(&v.abs()) {
         format!("{v:e}")
     } else {
@@ -126,17 +128,17 @@ mod tests {
     }
 
     #[test]
-    fn numbers_are_short() {
-        use super::num;
-        assert_eq!(num(1e300), "1e300");
-        assert_eq!(num(1e-20), "1e-20");
-        assert_eq!(num(-2.5e-7), "-2.5e-7");
-        assert_eq!(num(0.5), "0.5");
-        assert_eq!(num(3.0), "3");
-        assert_eq!(num(0.0), "0");
-        assert_eq!(num(f64::NAN), "NaN");
+    fn numbers_are_exact_and_short() {
+        use super::exact;
+        assert_eq!(exact(1e300), "1e300");
+        assert_eq!(exact(1e-20), "1e-20");
+        assert_eq!(exact(-2.5e-7), "-2.5e-7");
+        assert_eq!(exact(0.5), "0.5");
+        assert_eq!(exact(3.0), "3");
+        assert_eq!(exact(0.0), "0");
+        assert_eq!(exact(f64::NAN), "NaN");
         for v in [1e300, 1e-20, -2.5e-7, 0.1, 123.456] {
-            assert_eq!(num(v).parse::<f64>().unwrap(), v);
+            assert_eq!(exact(v).parse::<f64>().unwrap(), v);
         }
     }
 

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use gearscan::engine::record::CaseRecord;
-use gearscan::error::{escape_controls, num};
+use gearscan::error::{escape_controls, exact};
 use gearscan::jobs::Summary;
 use gearscan::models::{Model, Named};
 use gearscan::plan::scenario::Scenario;
@@ -74,7 +74,7 @@ pub fn point<M: Model>(
     }
     let shown: Vec<String> = M::headline()
         .iter()
-        .map(|n| format!("{n} = {}", num(p.get(n).unwrap_or(f64::NAN))))
+        .map(|n| format!("{n} = {}", exact(p.get(n).unwrap_or(f64::NAN))))
         .collect();
     let labels: Vec<String> = M::labels(&s.model)
         .into_iter()

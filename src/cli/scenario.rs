@@ -3,7 +3,7 @@
 //! [`Scenario`] of that model.
 
 use gearscan::engine::batch::{Coarse, Method, Periods};
-use gearscan::error::{Error, Result, num};
+use gearscan::error::{Error, Result, exact};
 use gearscan::io::scenario_file;
 use gearscan::models::duffing::DuffingParams;
 use gearscan::models::gear::{Form, Ste};
@@ -530,7 +530,7 @@ impl ContinueArgs {
             if !(d > 0.0 && d.is_finite()) {
                 return Err(Error::InvalidValue {
                     name: "--ds-max".into(),
-                    value: num(d),
+                    value: exact(d),
                     why: "must be positive".into(),
                 });
             }
@@ -559,7 +559,7 @@ impl ContinueArgs {
             if !(o.lo..=o.hi).contains(&v) {
                 return Err(Error::InvalidValue {
                     name: "--seed".into(),
-                    value: num(v),
+                    value: exact(v),
                     why: format!("outside {range_flag} {text}"),
                 });
             }

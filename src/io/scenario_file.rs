@@ -11,7 +11,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::engine::batch::{Coarse, Method, Periods, Settings};
-use crate::error::{Error, Result, nearest, num};
+use crate::error::{Error, Result, exact, nearest};
 use crate::models::duffing::DuffingParams;
 use crate::models::gear::Gear;
 use crate::models::gear::Params;
@@ -336,7 +336,7 @@ impl File {
             if !(c.ds_max > 0.0 && c.ds_max.is_finite()) {
                 return Err(Error::InvalidValue {
                     name: "continuation.ds_max".into(),
-                    value: num(c.ds_max),
+                    value: exact(c.ds_max),
                     why: "must be positive".into(),
                 });
             }

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use crate::analysis::continuation::{Continued, Options, Seed, continue_branches};
 use crate::engine::batch::{self, Chain};
 use crate::engine::record::{CaseRecord, Class, Status};
-use crate::error::{Error, Result, num};
+use crate::error::{Error, Result, exact};
 use crate::io::parquet::{prepare_output_dir, read_table};
 use crate::io::schema::{bifurcations, branches, cases, strobe};
 use crate::io::table::{Column, Metadata, Values};
@@ -36,7 +36,7 @@ pub fn seed_at<M: Model>(
         .expect("one chain gives one record");
     let refuse = |why: String| Error::InvalidValue {
         name: "--seed".into(),
-        value: num(value),
+        value: exact(value),
         why,
     };
     if r.status != Status::Ok {

@@ -16,7 +16,7 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 
 use crate::engine::oscillator::Oscillator;
-use crate::error::{Error, Result, nearest, num};
+use crate::error::{Error, Result, exact, nearest};
 
 /// The models `--model` names.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -147,7 +147,7 @@ impl<P: Fields> Named for P {
             if !v.is_finite() {
                 return Err(Error::InvalidValue {
                     name: n.into(),
-                    value: num(v),
+                    value: exact(v),
                     why: "parameters must be finite".into(),
                 });
             }
@@ -155,7 +155,7 @@ impl<P: Fields> Named for P {
         match self.problem() {
             Some((name, v, why)) => Err(Error::InvalidValue {
                 name: name.into(),
-                value: num(v),
+                value: exact(v),
                 why: why.into(),
             }),
             None => Ok(()),

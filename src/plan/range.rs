@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result, num};
+use crate::error::{Error, Result, exact};
 
 /// `start:stop:count` (count points, both ends included) or a single value.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -62,7 +62,7 @@ impl Range {
     pub fn check(&self, name: &str) -> Result<()> {
         let err = |why: String| Error::InvalidValue {
             name: name.into(),
-            value: format!("{}:{}:{}", num(self.start), num(self.stop), self.count),
+            value: format!("{}:{}:{}", exact(self.start), exact(self.stop), self.count),
             why,
         };
         if !(self.start.is_finite() && self.stop.is_finite()) {

@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::engine::batch::{Coarse, Method, Periods, Settings};
-use crate::error::{Error, Result, num};
+use crate::error::{Error, Result, exact};
 use crate::models::duffing::Duffing;
 use crate::models::gear::{Form, Gear, GearSetup, Params, Ste};
 use crate::models::pendulum::Pendulum;
@@ -234,7 +234,7 @@ impl<M: Model> Scenario<M> {
                 if !val.is_finite() {
                     return Err(Error::InvalidValue {
                         name: name.into(),
-                        value: num(val),
+                        value: exact(val),
                         why: "the initial state must be finite".into(),
                     });
                 }
@@ -277,7 +277,7 @@ impl<M: Model> Scenario<M> {
             {
                 return Err(Error::InvalidValue {
                     name: "refine".into(),
-                    value: num(w),
+                    value: exact(w),
                     why: "the refinement width must be a number > 0".into(),
                 });
             }
@@ -479,11 +479,11 @@ pub fn validate_settings(s: &Settings) -> Result<()> {
         Method::Dp54 { rtol, atol } | Method::Vern7 { rtol, atol } => {
             for (name, v) in [("rtol", rtol), ("atol", atol)] {
                 if !(v.is_finite() && v > 0.0 && v < 1.0) {
-                    return bad(name, num(v), "a tolerance must be in (0, 1)");
+                    return bad(name, exact(v), "a tolerance must be in (0, 1)");
                 }
             }
             if rtol < 1e-14 {
-                return bad("rtol", num(rtol), "below 1e-14 the step size underflows");
+                return bad("rtol", exact(rtol), "below 1e-14 the step size underflows");
             }
         }
         Method::Rk4 { steps_per_period } => {
@@ -514,7 +514,7 @@ pub fn validate_settings(s: &Settings) -> Result<()> {
     {
         return bad(
             "coarse-transient",
-            num(t),
+            exact(t),
             "a tolerance in (0, 0.1], `auto` or `off`",
         );
     }
@@ -534,7 +534,7 @@ pub fn validate_settings(s: &Settings) -> Result<()> {
         ("diverge-limit", s.diverge_limit),
     ] {
         if !(v.is_finite() && v > 0.0) {
-            return bad(name, num(v), "must be a finite number > 0");
+            return bad(name, exact(v), "must be a finite number > 0");
         }
     }
     Ok(())

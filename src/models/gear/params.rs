@@ -7,7 +7,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result, nearest, num};
+use crate::error::{Error, Result, exact, nearest};
 use crate::models::Named;
 
 /// Which equation of motion is integrated.
@@ -247,7 +247,7 @@ fn check_value(name: &str, value: f64) -> Result<()> {
     let bad = |why: &str| {
         Err(Error::InvalidValue {
             name: name.into(),
-            value: num(value),
+            value: exact(value),
             why: why.into(),
         })
     };
