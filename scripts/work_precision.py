@@ -43,9 +43,9 @@ level between the fastest run's error and the largest error of the tool's
 runs takes the fastest run's time (it reaches a smaller error already).
 SciPy's error is that quantile over its own cases, so its ratios are also
 printed at equal error on those cases: gearscan's error over the same cases,
-its time still that of the whole run. (16 cases, the default until
-2026-12-24, were too few: the quantile was their maximum, and they were
-cheaper and easier for SciPy than the grid; docs/PERFORMANCE.md, section 19.)
+its time still that of the whole run. Fewer cases make SciPy's quantile
+their maximum and its sample unlike the grid (16 cases read its time at
+error 1e-5 a third low; docs/PERFORMANCE.md, section 19).
 
     python3 scripts/work_precision.py              # the full diagram and tables (~15 min on 2 idle cores; --repeat 3: ~25 min)
     python3 scripts/work_precision.py --smoke      # < 1 min; exit 1 if gearscan's error or the references are off
@@ -427,7 +427,7 @@ def report(a, pts, tools, n, n_per, n_sub, periodic, in_sub, e_refs):
         for p in peers + [x for x in gs_names if x != g]:
             row(p, [tp / tg for tp, tg in zip(at[p], at[g])])
 
-    # SciPy's error is a quantile over its few cases only; at equal error on those
+    # SciPy's error is a quantile over its subset only; at equal error on those
     # same cases, gearscan's fronts are its error there (its time stays the full run's).
     scipy = [p for p in peers if p.startswith("SciPy")]
     if scipy:
