@@ -198,6 +198,10 @@ fn tick(op: Op, n: u64) {
 /// ≈ 22 other (compares, and/or/xor, selects). The `f64` path calls libm's
 /// `sin` and `cos` instead; it is charged the same nominal count.
 const SIN_COS_OPS: [u64; 6] = [1, 7, 16, 0, 0, 22];
+/// [`SIN_COS_OPS`] without the reduction and the quadrant (`sin_cos_small`,
+/// arguments within π/4): `x²`, `x⁴`, `x⁸`, `x³` (4 mul), the polynomials
+/// and the final terms (13 FMA) = 30 flops.
+const SIN_COS_SMALL_OPS: [u64; 6] = [0, 4, 13, 0, 0, 0];
 /// Operations inside `wide`'s `ln` on the path without special values:
 /// exponent/mantissa split, a degree-5/degree-5 rational approximation by
 /// Estrin's scheme with one division, and the `ln 2` recombination:
@@ -380,6 +384,11 @@ impl<R: Real> Real for Count<R> {
         tick(Op::SinCos, 1);
         tick_table(&SIN_COS_OPS);
         let (s, c) = self.0.sin_cos();
+        (Count(s), Count(c))
+    }
+    fn sin_cos_small(self) -> (Self, Self) {
+        tick_table(&SIN_COS_SMALL_OPS);
+        let (s, c) = self.0.sin_cos_small();
         (Count(s), Count(c))
     }
     fn gt(self, o: Self) -> Self::Mask {

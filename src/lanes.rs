@@ -61,6 +61,10 @@ pub trait Real:
     fn exp(self) -> Self;
     /// `(sin, cos)`; reduce the argument to one period before calling.
     fn sin_cos(self) -> (Self, Self);
+    /// `(sin, cos)` of an argument of size at most π/4, as [`Real::sin_cos`]
+    /// computes it there but without the reduction and the quadrant: a
+    /// third of its work (a step's stages rotate one phase by it).
+    fn sin_cos_small(self) -> (Self, Self);
     fn gt(self, o: Self) -> Self::Mask;
     fn ge(self, o: Self) -> Self::Mask;
     fn lt(self, o: Self) -> Self::Mask;
@@ -154,6 +158,10 @@ impl Real for f64 {
     }
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
+        f64::sin_cos(self)
+    }
+    #[inline(always)]
+    fn sin_cos_small(self) -> (Self, Self) {
         f64::sin_cos(self)
     }
     #[inline(always)]
@@ -251,9 +259,14 @@ pub fn sin_any<R: Real>(x: R) -> R {
 /// Every finite argument below 2⁵³ in size gets `wide`'s result bit for bit,
 /// a non-finite one NaN (`tests::sin_cos_is_wides_bit_for_bit`); `wide`'s
 /// branch for arguments beyond 2⁵⁵ is left out (7 % of a Verner run's
-/// instructions; callers reduce their arguments).
+/// instructions; callers reduce their arguments). With `small` it is the
+/// polynomials alone, for arguments in [−π/4, π/4], where the reduction
+/// does nothing (`tests::sin_cos_small_is_sin_cos_there`).
 macro_rules! wide_sin_cos {
-    ($t:ident, $x:expr) => {{
+    ($t:ident, $x:expr) => {
+        wide_sin_cos!($t, $x, full)
+    };
+    ($t:ident, $x:expr, $range:ident) => {{
         use wide::$t as W;
         // Cephes' constants as published (and as `wide` writes them).
         #[allow(clippy::excessive_precision)]
@@ -294,28 +307,37 @@ macro_rules! wide_sin_cos {
             )
         };
         let v: W = $x;
-        let xa = v.abs();
-        let y = (xa * W::splat(2.0 / std::f64::consts::PI)).round_ties_even();
-        let x = y.mul_neg_add(
-            W::splat(DP[2]),
-            y.mul_neg_add(W::splat(DP[1]), y.mul_neg_add(W::splat(DP[0]), xa)),
-        );
-        let x2 = x * x;
-        let s = (x * x2).mul_add(poly(x2, SIN), x);
-        let c = (x2 * x2).mul_add(poly(x2, COS), x2.mul_neg_add(W::splat(0.5), W::splat(1.0)));
-        // The quadrant y mod 4, exact while y < 2⁵³.
-        let q = y - W::splat(4.0) * (y * W::splat(0.25)).floor();
-        let (q1, q2, q3) = (
-            q.simd_eq(W::splat(1.0)),
-            q.simd_eq(W::splat(2.0)),
-            q.simd_eq(W::splat(3.0)),
-        );
-        let swap = q1 | q3;
-        let sign = W::splat(-0.0);
-        let sin = swap.select(c, s) ^ (((q2 | q3) & sign) ^ (v & sign));
-        let cos = swap.select(s, c) ^ ((q1 | q2) & sign);
-        // A non-finite argument is NaN through the reduction already.
-        (sin, cos)
+        // The kernel on [−π/4, π/4]: sin and cos of the reduced argument.
+        let kernel = |x: W| {
+            let x2 = x * x;
+            let s = (x * x2).mul_add(poly(x2, SIN), x);
+            let c = (x2 * x2).mul_add(poly(x2, COS), x2.mul_neg_add(W::splat(0.5), W::splat(1.0)));
+            (s, c)
+        };
+        if stringify!($range) == "small" {
+            kernel(v)
+        } else {
+            let xa = v.abs();
+            let y = (xa * W::splat(2.0 / std::f64::consts::PI)).round_ties_even();
+            let x = y.mul_neg_add(
+                W::splat(DP[2]),
+                y.mul_neg_add(W::splat(DP[1]), y.mul_neg_add(W::splat(DP[0]), xa)),
+            );
+            let (s, c) = kernel(x);
+            // The quadrant y mod 4, exact while y < 2⁵³.
+            let q = y - W::splat(4.0) * (y * W::splat(0.25)).floor();
+            let (q1, q2, q3) = (
+                q.simd_eq(W::splat(1.0)),
+                q.simd_eq(W::splat(2.0)),
+                q.simd_eq(W::splat(3.0)),
+            );
+            let swap = q1 | q3;
+            let sign = W::splat(-0.0);
+            let sin = swap.select(c, s) ^ (((q2 | q3) & sign) ^ (v & sign));
+            let cos = swap.select(s, c) ^ ((q1 | q2) & sign);
+            // A non-finite argument is NaN through the reduction already.
+            (sin, cos)
+        }
     }};
 }
 
@@ -389,6 +411,10 @@ macro_rules! wide_real {
             #[inline(always)]
             fn sin_cos(self) -> (Self, Self) {
                 wide_sin_cos!($t, self)
+            }
+            #[inline(always)]
+            fn sin_cos_small(self) -> (Self, Self) {
+                wide_sin_cos!($t, self, small)
             }
             #[inline(always)]
             fn gt(self, o: Self) -> Self {
@@ -537,6 +563,35 @@ mod tests {
                     let b4 = |r: Wide4| r.lane(i).to_bits();
                     assert_eq!(b4(ours4.0), b4(theirs4.0), "sin {x:e}");
                     assert_eq!(b4(ours4.1), b4(theirs4.1), "cos {x:e}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn sin_cos_small_is_sin_cos_there() {
+        // The stage phases' offsets: every argument in [−π/4, π/4].
+        let q = std::f64::consts::FRAC_PI_4;
+        let mut args: Vec<f64> = sin_cos_args()
+            .into_iter()
+            .filter(|x| x.abs() <= q)
+            .collect();
+        args.extend((0..=4000).map(|k| q * (k as f64 / 2000.0 - 1.0)));
+        args.extend([q, -q, q.next_down(), 0.0, -0.0]);
+        for w in args.chunks(8) {
+            let w8 = Wide8::from_fn(|i| w[i % w.len()]);
+            let w4 = Wide4::from_fn(|i| w[i % w.len()]);
+            let (small, full) = (w8.sin_cos_small(), w8.sin_cos());
+            let (small4, full4) = (w4.sin_cos_small(), w4.sin_cos());
+            // Bit for bit, but for the sign of sin(−0) (+0 here).
+            let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a == 0.0 && b == 0.0);
+            for i in 0..8 {
+                let x = w8.lane(i);
+                assert!(same(small.0.lane(i), full.0.lane(i)), "sin {x:e}");
+                assert!(same(small.1.lane(i), full.1.lane(i)), "cos {x:e}");
+                if i < 4 {
+                    assert!(same(small4.0.lane(i), full4.0.lane(i)), "sin {x:e}");
+                    assert!(same(small4.1.lane(i), full4.1.lane(i)), "cos {x:e}");
                 }
             }
         }

@@ -49,6 +49,26 @@ pub trait Oscillator: Sync + Send {
     type Drive<R: Real>: Copy;
     /// The time-only part of an evaluation at in-period time `tau`.
     fn drive<R: Real>(&self, lanes: &Self::Lanes<R>, tau: R) -> Self::Drive<R>;
+    /// (sin ωτ, cos ωτ) for [`Oscillator::drive_near`]: the phase a drive is
+    /// built from, where it has one.
+    #[inline(always)]
+    fn phase<R: Real>(&self, _lanes: &Self::Lanes<R>, _tau: R) -> (R, R) {
+        (R::splat(0.0), R::splat(1.0))
+    }
+    /// The drive at `tau` = τ₀ + `dtau` from the [`Oscillator::phase`] at
+    /// τ₀, with |ω dtau| ≤ π/4: the phase rotated by ω dtau, so that a
+    /// step's stages share one full sin_cos. Equal to [`Oscillator::drive`]
+    /// to rounding; by default it is that.
+    #[inline(always)]
+    fn drive_near<R: Real>(
+        &self,
+        lanes: &Self::Lanes<R>,
+        tau: R,
+        _from: (R, R),
+        _dtau: R,
+    ) -> Self::Drive<R> {
+        self.drive(lanes, tau)
+    }
     /// [`Oscillator::eval`] (without `C`) or [`Oscillator::eval_mode`] (with
     /// `C`) from the time-only part `drive` of the evaluation time, with the
     /// same results bit for bit.

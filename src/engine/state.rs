@@ -100,6 +100,15 @@ impl<R: Real, M: Oscillator, const N: usize, const C: bool> Stages<R, N> for Sta
     fn eval(&mut self, at: &M::Drive<R>, s: &[R; N]) -> ([R; N], Eval<R>) {
         rhs_at::<R, M, N, C>(self.model, self.lanes, self.shift, self.mode, at, s)
     }
+    type Base = (R, R);
+    #[inline(always)]
+    fn base(&self, tau: R) -> (R, R) {
+        self.model.phase(self.lanes, tau)
+    }
+    #[inline(always)]
+    fn at_near(&self, tau: R, base: &(R, R), dt: R) -> M::Drive<R> {
+        self.model.drive_near(self.lanes, tau, *base, dt)
+    }
 }
 
 /// Gram–Schmidt on lane `i`'s tangent vectors (once per period); returns

@@ -91,6 +91,19 @@ pub trait Stages<R, const N: usize> {
         let at = self.at(t);
         self.eval(&at, y)
     }
+    /// What the time-only parts near one time can be derived from
+    /// (the model's phase there, [`crate::engine::oscillator::Oscillator::phase`]).
+    type Base: Copy;
+    /// The base at `t`.
+    fn base(&self, t: R) -> Self::Base;
+    /// The time-only part at `t` = the base's time + `dt` (|ω dt| ≤ π/4).
+    fn at_near(&self, t: R, base: &Self::Base, dt: R) -> Self::At;
+    /// The derivative at `(t, y)`, `t` = the base's time + `dt`.
+    #[inline(always)]
+    fn call_near(&mut self, t: R, base: &Self::Base, dt: R, y: &[R; N]) -> ([R; N], Self::Aux) {
+        let at = self.at_near(t, base, dt);
+        self.eval(&at, y)
+    }
 }
 
 impl<R: Copy, A, const N: usize, F: FnMut(R, &[R; N]) -> ([R; N], A)> Stages<R, N> for F {
@@ -103,6 +116,13 @@ impl<R: Copy, A, const N: usize, F: FnMut(R, &[R; N]) -> ([R; N], A)> Stages<R, 
     #[inline(always)]
     fn eval(&mut self, t: &R, y: &[R; N]) -> ([R; N], A) {
         self(*t, y)
+    }
+    type Base = ();
+    #[inline(always)]
+    fn base(&self, _t: R) {}
+    #[inline(always)]
+    fn at_near(&self, t: R, _base: &(), _dt: R) -> R {
+        t
     }
 }
 
@@ -310,19 +330,33 @@ pub fn vern7_step<R: Real, A, const N: usize>(
     k1: &[R; N],
 ) -> StepEnd<R, A, N> {
     let st = |c: f64| R::splat(c).mul_add(h, t);
+    // Every stage's time-only part from one phase at mid-step: a step is at
+    // most T/4, so each is within π/4 of it.
+    let mid = f.base(st(0.5));
+    let dt = |c: f64| R::splat(c - 0.5) * h;
     let (a3, a4, a5, a6) = (V_A3, V_A4, V_A5, V_A6);
     let (a7, a8, a9, a10) = (V_A7, V_A8, V_A9, V_A10);
-    let (k2, _) = f.call(st(V_C[0]), &comb(y, h, &[(V_C[0], k1)]));
-    let (k3, _) = f.call(st(V_C[1]), &comb(y, h, &[(a3[0], k1), (a3[1], &k2)]));
-    let (k4, _) = f.call(st(V_C[2]), &comb(y, h, &[(a4[0], k1), (a4[1], &k3)]));
+    let (k2, _) = f.call_near(st(V_C[0]), &mid, dt(V_C[0]), &comb(y, h, &[(V_C[0], k1)]));
+    let (k3, _) = f.call_near(
+        st(V_C[1]),
+        &mid,
+        dt(V_C[1]),
+        &comb(y, h, &[(a3[0], k1), (a3[1], &k2)]),
+    );
+    let (k4, _) = f.call_near(
+        st(V_C[2]),
+        &mid,
+        dt(V_C[2]),
+        &comb(y, h, &[(a4[0], k1), (a4[1], &k3)]),
+    );
     let y5 = comb(y, h, &[(a5[0], k1), (a5[1], &k3), (a5[2], &k4)]);
-    let (k5, _) = f.call(st(V_C[3]), &y5);
+    let (k5, _) = f.call_near(st(V_C[3]), &mid, dt(V_C[3]), &y5);
     let y6 = comb(
         y,
         h,
         &[(a6[0], k1), (a6[1], &k3), (a6[2], &k4), (a6[3], &k5)],
     );
-    let (k6, _) = f.call(st(V_C[4]), &y6);
+    let (k6, _) = f.call_near(st(V_C[4]), &mid, dt(V_C[4]), &y6);
     let y7 = comb(
         y,
         h,
@@ -334,7 +368,7 @@ pub fn vern7_step<R: Real, A, const N: usize>(
             (a7[4], &k6),
         ],
     );
-    let (k7, _) = f.call(st(V_C[5]), &y7);
+    let (k7, _) = f.call_near(st(V_C[5]), &mid, dt(V_C[5]), &y7);
     let y8 = comb(
         y,
         h,
@@ -347,7 +381,7 @@ pub fn vern7_step<R: Real, A, const N: usize>(
             (a8[5], &k7),
         ],
     );
-    let (k8, _) = f.call(st(V_C[6]), &y8);
+    let (k8, _) = f.call_near(st(V_C[6]), &mid, dt(V_C[6]), &y8);
     let y9 = comb(
         y,
         h,
@@ -361,7 +395,7 @@ pub fn vern7_step<R: Real, A, const N: usize>(
             (a9[6], &k8),
         ],
     );
-    let a9 = f.at(t + h);
+    let a9 = f.at_near(t + h, &mid, R::splat(0.5) * h);
     let (k9, _) = f.eval(&a9, &y9);
     let y10 = comb(
         y,

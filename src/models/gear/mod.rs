@@ -97,6 +97,81 @@ pub struct GearLanes<R> {
 }
 
 impl Gear {
+    /// The time-only part at `tau` from (sin ωτ, cos ωτ): [`Oscillator::drive`]
+    /// and [`Oscillator::drive_near`] differ only in how they get the phase.
+    #[inline(always)]
+    fn drive_from<R: Real>(&self, l: &GearLanes<R>, tau: R, (s1, c1): (R, R)) -> GearDrive<R> {
+        let one = R::splat(1.0);
+        let zero = R::splat(0.0);
+        // The relative form needs e″ only (folded into the load term), not
+        // e and e′ (nor the sums behind e′).
+        let rel = self.form == Form::Relative;
+        let h1 = &l.h[0];
+        let mut lp = one + h1.pc * c1 - h1.ps * s1;
+        let mut lg = one + h1.gc * c1 - h1.gs * s1;
+        let mut k = one + h1.kc * c1 - h1.ks * s1;
+        // Sine STE sums: Σ A cos(jθ+φ), Σ j A sin(jθ+φ), Σ j² A cos(jθ+φ).
+        let mut osc = h1.ec * c1 - h1.es * s1;
+        let mut sin_sum = if rel { zero } else { h1.ec * s1 + h1.es * c1 };
+        let mut cos2_sum = osc;
+        if self.harmonics > 1 {
+            // cos jθ, sin jθ by the Chebyshev recurrence, no trigonometry.
+            let two_c = R::splat(2.0) * c1;
+            let (mut cp, mut sp, mut c, mut s) = (one, R::splat(0.0), c1, s1);
+            for j in 1..self.harmonics {
+                (cp, sp, c, s) = (c, s, two_c * c - cp, two_c * s - sp);
+                let h = &l.h[j];
+                lp += h.pc * c - h.ps * s;
+                lg += h.gc * c - h.gs * s;
+                k += h.kc * c - h.ks * s;
+                if self.ste == Ste::Sine {
+                    let jj = R::splat((j + 1) as f64);
+                    let o = h.ec * c - h.es * s;
+                    osc += o;
+                    if !rel {
+                        sin_sum += jj * (h.ec * s + h.es * c);
+                    }
+                    cos2_sum += jj * jj * o;
+                }
+            }
+        }
+        let lam = lp.mul_add(lp, l.eta * lg * lg);
+        let d = l.two_xi * lam;
+        let kk = lam * k * l.inv_1p_eta;
+        let f = l.f_p * l.eta.mul_add(lg, lp);
+        // e″ before the return and e, e′ after it: with one match for all
+        // three the compiler kept e and e′ (4 % more instructions).
+        let edd = match self.ste {
+            Ste::Parabolic => l.two_na_w * l.w_np,
+            Ste::Sine => -(l.omega * l.omega * cos2_sum),
+        };
+        if rel {
+            return GearDrive {
+                e: zero,
+                ed: zero,
+                edd: zero,
+                d,
+                kk,
+                f: f - edd,
+            };
+        }
+        let (e, ed) = match self.ste {
+            Ste::Parabolic => {
+                let s = l.w_np * tau;
+                (l.neg_a * s * s, l.two_na_w * s)
+            }
+            Ste::Sine => (l.e_0 + osc, -(l.omega * sin_sum)),
+        };
+        GearDrive {
+            e,
+            ed,
+            edd,
+            d,
+            kk,
+            f,
+        }
+    }
+
     /// A gear model able to hold the harmonics of all `cases`.
     pub fn new<'a>(form: Form, ste: Ste, cases: impl IntoIterator<Item = &'a Params>) -> Self {
         let harmonics = cases.into_iter().map(Params::harmonics).max().unwrap_or(1);
@@ -286,78 +361,28 @@ impl Oscillator for Gear {
     /// coefficients and the STE with its first two derivatives.
     #[inline(always)]
     fn drive<R: Real>(&self, l: &GearLanes<R>, tau: R) -> GearDrive<R> {
-        let one = R::splat(1.0);
-        let zero = R::splat(0.0);
-        // The relative form needs e″ only (folded into the load term), not
-        // e and e′ (nor the sums behind e′).
-        let rel = self.form == Form::Relative;
         // One sin_cos per evaluation; |ωτ| ≤ 3π/2 (τ runs in [−T/2, T/2), a
         // step past T/2 at most T/4) keeps the reduction exact.
-        let (s1, c1) = (l.omega * tau).sin_cos();
-        let h1 = &l.h[0];
-        let mut lp = one + h1.pc * c1 - h1.ps * s1;
-        let mut lg = one + h1.gc * c1 - h1.gs * s1;
-        let mut k = one + h1.kc * c1 - h1.ks * s1;
-        // Sine STE sums: Σ A cos(jθ+φ), Σ j A sin(jθ+φ), Σ j² A cos(jθ+φ).
-        let mut osc = h1.ec * c1 - h1.es * s1;
-        let mut sin_sum = if rel { zero } else { h1.ec * s1 + h1.es * c1 };
-        let mut cos2_sum = osc;
-        if self.harmonics > 1 {
-            // cos jθ, sin jθ by the Chebyshev recurrence, no trigonometry.
-            let two_c = R::splat(2.0) * c1;
-            let (mut cp, mut sp, mut c, mut s) = (one, R::splat(0.0), c1, s1);
-            for j in 1..self.harmonics {
-                (cp, sp, c, s) = (c, s, two_c * c - cp, two_c * s - sp);
-                let h = &l.h[j];
-                lp += h.pc * c - h.ps * s;
-                lg += h.gc * c - h.gs * s;
-                k += h.kc * c - h.ks * s;
-                if self.ste == Ste::Sine {
-                    let jj = R::splat((j + 1) as f64);
-                    let o = h.ec * c - h.es * s;
-                    osc += o;
-                    if !rel {
-                        sin_sum += jj * (h.ec * s + h.es * c);
-                    }
-                    cos2_sum += jj * jj * o;
-                }
-            }
-        }
-        let lam = lp.mul_add(lp, l.eta * lg * lg);
-        let d = l.two_xi * lam;
-        let kk = lam * k * l.inv_1p_eta;
-        let f = l.f_p * l.eta.mul_add(lg, lp);
-        // e″ before the return and e, e′ after it: with one match for all
-        // three the compiler kept e and e′ (4 % more instructions).
-        let edd = match self.ste {
-            Ste::Parabolic => l.two_na_w * l.w_np,
-            Ste::Sine => -(l.omega * l.omega * cos2_sum),
-        };
-        if rel {
-            return GearDrive {
-                e: zero,
-                ed: zero,
-                edd: zero,
-                d,
-                kk,
-                f: f - edd,
-            };
-        }
-        let (e, ed) = match self.ste {
-            Ste::Parabolic => {
-                let s = l.w_np * tau;
-                (l.neg_a * s * s, l.two_na_w * s)
-            }
-            Ste::Sine => (l.e_0 + osc, -(l.omega * sin_sum)),
-        };
-        GearDrive {
-            e,
-            ed,
-            edd,
-            d,
-            kk,
-            f,
-        }
+        self.drive_from(l, tau, (l.omega * tau).sin_cos())
+    }
+
+    #[inline(always)]
+    fn phase<R: Real>(&self, l: &GearLanes<R>, tau: R) -> (R, R) {
+        (l.omega * tau).sin_cos()
+    }
+
+    #[inline(always)]
+    fn drive_near<R: Real>(
+        &self,
+        l: &GearLanes<R>,
+        tau: R,
+        (s0, c0): (R, R),
+        dtau: R,
+    ) -> GearDrive<R> {
+        let (sd, cd) = (l.omega * dtau).sin_cos_small();
+        let s = s0.mul_add(cd, c0 * sd);
+        let c = c0.mul_add(cd, -(s0 * sd));
+        self.drive_from(l, tau, (s, c))
     }
 
     #[inline(always)]
