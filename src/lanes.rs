@@ -62,8 +62,9 @@ pub trait Real:
     /// `(sin, cos)`; reduce the argument to one period before calling.
     fn sin_cos(self) -> (Self, Self);
     /// `(sin, cos)` of an argument of size at most π/4, as [`Real::sin_cos`]
-    /// computes it there but without the reduction and the quadrant: a
-    /// third of its work (a step's stages rotate one phase by it).
+    /// computes it there but without the reduction and the quadrant: 17
+    /// of its operations instead of about 60 (a Verner step's stages
+    /// rotate one phase by it).
     fn sin_cos_small(self) -> (Self, Self);
     fn gt(self, o: Self) -> Self::Mask;
     fn ge(self, o: Self) -> Self::Mask;
