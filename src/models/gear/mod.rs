@@ -361,8 +361,9 @@ impl Oscillator for Gear {
     /// coefficients and the STE with its first two derivatives.
     #[inline(always)]
     fn drive<R: Real>(&self, l: &GearLanes<R>, tau: R) -> GearDrive<R> {
-        // One sin_cos per evaluation; |ωτ| ≤ 3π/2 (τ runs in [−T/2, T/2), a
-        // step past T/2 at most T/4) keeps the reduction exact.
+        // One sin_cos per drive (Verner's stages rotate one instead,
+        // `drive_near`); |ωτ| ≤ 3π/2 (τ runs in [−T/2, T/2), a step past
+        // T/2 at most T/4) keeps the reduction exact.
         self.drive_from(l, tau, (l.omega * tau).sin_cos())
     }
 
