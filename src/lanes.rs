@@ -260,14 +260,14 @@ pub fn sin_any<R: Real>(x: R) -> R {
 /// Every finite argument below 2⁵³ in size gets `wide`'s result bit for bit,
 /// a non-finite one NaN (`tests::sin_cos_is_wides_bit_for_bit`); `wide`'s
 /// branch for arguments beyond 2⁵⁵ is left out (7 % of a Verner run's
-/// instructions; callers reduce their arguments). With `small` it is the
-/// polynomials alone, for arguments in [−π/4, π/4], where the reduction
+/// instructions; callers reduce their arguments). With `small` true it is
+/// the polynomials alone, for arguments in [−π/4, π/4], where the reduction
 /// does nothing (`tests::sin_cos_small_is_sin_cos_there`).
 macro_rules! wide_sin_cos {
     ($t:ident, $x:expr) => {
-        wide_sin_cos!($t, $x, full)
+        wide_sin_cos!($t, $x, false)
     };
-    ($t:ident, $x:expr, $range:ident) => {{
+    ($t:ident, $x:expr, $small:literal) => {{
         use wide::$t as W;
         // Cephes' constants as published (and as `wide` writes them).
         #[allow(clippy::excessive_precision)]
@@ -315,7 +315,7 @@ macro_rules! wide_sin_cos {
             let c = (x2 * x2).mul_add(poly(x2, COS), x2.mul_neg_add(W::splat(0.5), W::splat(1.0)));
             (s, c)
         };
-        if stringify!($range) == "small" {
+        if $small {
             kernel(v)
         } else {
             let xa = v.abs();
@@ -415,7 +415,7 @@ macro_rules! wide_real {
             }
             #[inline(always)]
             fn sin_cos_small(self) -> (Self, Self) {
-                wide_sin_cos!($t, self, small)
+                wide_sin_cos!($t, self, true)
             }
             #[inline(always)]
             fn gt(self, o: Self) -> Self {
