@@ -443,10 +443,80 @@ macro_rules! wide_real {
             }
             #[inline(always)]
             fn select(m: Self, a: Self, b: Self) -> Self {
-                m.select(a, b)
+                opaque::$t(m.select(a, b))
             }
         }
     };
+}
+
+/// Lane vectors passed through an empty `asm` block, which the compiler
+/// cannot see into: what [`Real::select`] returns on AVX2.
+///
+/// LLVM 22 turns `state = select(mask, new, state)`, the way a batch keeps
+/// each lane's state where its step was not taken, into a masked store
+/// (`vmaskmovpd`). AMD's Zen cores execute that store slowly and cannot
+/// forward it to the load of the same state in the next step; the
+/// stepper's state updates made 10–12 % of a loose run's time
+/// (docs/PERFORMANCE.md, section 21). From the block's output register the
+/// select stays a blend and the store a plain one; the values are the same
+/// bit for bit. AVX-512 builds are left as they were: their masked stores
+/// use mask registers, and no AVX-512 host was at hand to measure them.
+#[cfg(all(
+    target_arch = "x86_64",
+    target_feature = "avx",
+    not(target_feature = "avx512f")
+))]
+#[allow(unsafe_code)]
+mod opaque {
+    use core::arch::{asm, x86_64::__m256d};
+    use core::mem::transmute;
+
+    /// The barrier. With its own `target_feature`, code of this crate
+    /// inlined into one built without AVX (rustdoc's doctests) calls it
+    /// instead of failing to find a `ymm` register; here it is inlined.
+    #[target_feature(enable = "avx")]
+    #[inline]
+    fn keep(mut r: __m256d) -> __m256d {
+        // SAFETY: the empty template reads and writes this register only.
+        unsafe {
+            asm!("/* {0} */", inout(ymm_reg) r, options(pure, nomem, nostack, preserves_flags))
+        };
+        r
+    }
+
+    #[inline(always)]
+    pub(super) fn f64x4(x: wide::f64x4) -> wide::f64x4 {
+        // SAFETY: `f64x4` is an `__m256d` here (same size, every bit
+        // pattern valid both ways); `keep` needs AVX, which this build has.
+        unsafe { transmute::<__m256d, wide::f64x4>(keep(transmute::<wide::f64x4, __m256d>(x))) }
+    }
+
+    #[inline(always)]
+    pub(super) fn f64x8(x: wide::f64x8) -> wide::f64x8 {
+        // SAFETY: without AVX-512 an `f64x8` is two `__m256d` (as above).
+        unsafe {
+            let [a, b] = transmute::<wide::f64x8, [__m256d; 2]>(x);
+            transmute::<[__m256d; 2], wide::f64x8>([keep(a), keep(b)])
+        }
+    }
+}
+
+/// Elsewhere the vectors pass unchanged.
+#[cfg(not(all(
+    target_arch = "x86_64",
+    target_feature = "avx",
+    not(target_feature = "avx512f")
+)))]
+mod opaque {
+    #[inline(always)]
+    pub(super) fn f64x4(x: wide::f64x4) -> wide::f64x4 {
+        x
+    }
+
+    #[inline(always)]
+    pub(super) fn f64x8(x: wide::f64x8) -> wide::f64x8 {
+        x
+    }
 }
 
 wide_real!(f64x4, 4);

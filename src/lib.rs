@@ -28,7 +28,8 @@
 //! assert_eq!(rows[0].period, 1);
 //! assert_eq!(rows[0].regime.as_str(), "single_sided");
 //! ```
-#![forbid(unsafe_code)]
+// Unsafe code only where allowed by name: `lanes`' register barrier.
+#![deny(unsafe_code)]
 
 pub mod analysis;
 pub mod engine;
