@@ -14,7 +14,9 @@
 use std::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Sub, SubAssign};
 
 /// A per-lane boolean: the result of a lane-wise comparison.
-pub trait Mask: Copy + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self> {
+pub trait Mask:
+    Copy + Send + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self>
+{
     /// True when at least one lane is set.
     fn any(self) -> bool;
     /// True when every lane is set.

@@ -66,8 +66,13 @@ pub fn run_until<R: Real, M: Oscillator>(
     // Two batches per worker. The first batches take the chains first, one
     // worker's share each, so that a few chains (a sweep of one line has
     // two) are spread over the workers; the second batches start with what
-    // the first leave and otherwise wait idle (a batch without active lanes
-    // never steps, so never takes a chain).
+    // the first leave beyond a refill of every first batch (`reserve`), and
+    // otherwise wait idle (a batch without active lanes never steps, so
+    // never takes a chain). The batches take their first chains here, in
+    // that order, before any worker runs: taken by the workers themselves,
+    // the one that started first could hold two batches of chains while
+    // the other held one and nothing to refill it from (a 2.5 s tail of a
+    // 6 s default scan on 2 threads).
     let n = chains.len();
     let reserve = workers * R::LANES;
     let fill = (
@@ -76,22 +81,26 @@ pub fn run_until<R: Real, M: Oscillator>(
             .div_ceil(workers)
             .min(R::LANES),
     );
-    let work = || {
-        if settings.lyapunov {
-            let new = || Batch::<R, M, WITH_TANGENTS>::new(model, settings, chains, &next, sink);
-            let second = Batch { reserve, ..new() };
-            Batch::run_pair(new(), second, fill, stop)
-        } else {
-            let new = || Batch::<R, M, WITHOUT_TANGENTS>::new(model, settings, chains, &next, sink);
-            let second = Batch { reserve, ..new() };
-            Batch::run_pair(new(), second, fill, stop)
-        }
-    };
-    pool.scope(|s| {
-        for _ in 0..workers {
-            s.spawn(|_| work());
-        }
-    });
+    macro_rules! run {
+        ($n:expr) => {{
+            let new = || Batch::<R, M, { $n }>::new(model, settings, chains, &next, sink);
+            let mut pairs: Vec<_> = (0..workers)
+                .map(|_| (new(), Batch { reserve, ..new() }))
+                .collect();
+            pairs.iter_mut().for_each(|(a, _)| a.start(fill.0));
+            pairs.iter_mut().for_each(|(_, b)| b.start(fill.1));
+            pool.scope(|s| {
+                for (a, b) in pairs {
+                    s.spawn(move |_| Batch::run_pair(a, b, stop));
+                }
+            });
+        }};
+    }
+    if settings.lyapunov {
+        run!(WITH_TANGENTS)
+    } else {
+        run!(WITHOUT_TANGENTS)
+    }
     !stop.load(Ordering::Relaxed)
 }
 

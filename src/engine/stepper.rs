@@ -306,9 +306,8 @@ impl<'a, R: Real, M: Oscillator, const N: usize> Batch<'a, R, M, N> {
     /// hide the latency of one step's chain of operations (1.2× on the
     /// kernel replica of 2026-12-13; the real batch in `benches/kernel.rs`,
     /// "f64x8 x2 alternate", measures 0.98–1.04× of one batch).
-    pub(crate) fn run_pair(mut a: Self, mut b: Self, fill: (usize, usize), stop: &AtomicBool) {
-        a.start(fill.0);
-        b.start(fill.1);
+    /// Both batches have taken their first chains ([`Self::start`]).
+    pub(crate) fn run_pair(mut a: Self, mut b: Self, stop: &AtomicBool) {
         let mut n = 0u32;
         // One loop per stepper and pair, so each compiles with its step inlined.
         macro_rules! pair_loop {
