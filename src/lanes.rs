@@ -458,7 +458,7 @@ macro_rules! wide_real {
 /// each lane's state where its step was not taken, into a masked store
 /// (`vmaskmovpd`). AMD's Zen cores execute that store slowly and cannot
 /// forward it to the load of the same state in the next step; the
-/// stepper's state updates made 10–12 % of a loose run's time
+/// stepper's state updates cost 9–12 % of a loose run's CPU time
 /// (docs/PERFORMANCE.md, section 21). From the block's output register the
 /// select stays a blend and the store a plain one; the values are the same
 /// bit for bit. AVX-512 builds are left as they were: their masked stores

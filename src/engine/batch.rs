@@ -71,8 +71,8 @@ pub fn run_until<R: Real, M: Oscillator>(
     // never takes a chain). The batches take their first chains here, in
     // that order, before any worker runs: taken by the workers themselves,
     // the one that started first could hold two batches of chains while
-    // the other held one and nothing to refill it from (a 2.5 s tail of a
-    // 6 s default scan on 2 threads).
+    // the other held one and nothing to refill it from (a 2.6 s tail of an
+    // 8 s default scan on 2 threads).
     let n = chains.len();
     let reserve = workers * R::LANES;
     let fill = (
