@@ -57,41 +57,53 @@ pub fn run_until<R: Real, M: Oscillator>(
     sink: &(dyn Fn(CaseRecord<M::Params>) + Sync),
     stop: &AtomicBool,
 ) -> bool {
+    run_then::<R, M>(model, settings, chains, threads, sink, stop, &|| {})
+}
+
+/// [`run_until`] where each worker, once no chain is left for it, calls
+/// `idle` before it ends (unless stopped): other work for a core that would
+/// otherwise wait while the other workers finish their last chains, which
+/// are serial. The run returns when every worker's `idle` has.
+pub fn run_then<R: Real, M: Oscillator>(
+    model: &M,
+    settings: &Settings,
+    chains: &[Chain<M::Params>],
+    threads: usize,
+    sink: &(dyn Fn(CaseRecord<M::Params>) + Sync),
+    stop: &AtomicBool,
+    idle: &(dyn Fn() + Sync),
+) -> bool {
     let next = AtomicUsize::new(0);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("a rayon pool of the requested size");
+    let pool = pool(threads);
     let workers = pool.current_num_threads().min(chains.len()).max(1);
-    // Two batches per worker. The first batches take the chains first, one
-    // worker's share each, so that a few chains (a sweep of one line has
-    // two) are spread over the workers; the second batches start with what
-    // the first leave beyond a refill of every first batch (`reserve`), and
-    // otherwise wait idle (a batch without active lanes never steps, so
-    // never takes a chain). The batches take their first chains here, in
-    // that order, before any worker runs: taken by the workers themselves,
-    // the one that started first could hold two batches of chains while
-    // the other held one and nothing to refill it from (a 2.6 s tail of an
-    // 8 s default scan on 2 threads).
-    let n = chains.len();
+    // Two batches per worker, started as [`fills`] says. They take their
+    // first chains here, first batches before second ones, before any
+    // worker runs: taken by the workers themselves, the one that started
+    // first could hold two batches of chains while the other held one and
+    // nothing to refill it from (a 2.6 s tail of an 8 s default scan on 2
+    // threads).
     let reserve = workers * R::LANES;
-    let fill = (
-        n.div_ceil(workers).min(R::LANES),
-        n.saturating_sub(workers * R::LANES)
-            .div_ceil(workers)
-            .min(R::LANES),
-    );
+    let fill = |i| fills(chains.len(), workers, R::LANES, i);
     macro_rules! run {
         ($n:expr) => {{
             let new = || Batch::<R, M, { $n }>::new(model, settings, chains, &next, sink);
             let mut pairs: Vec<_> = (0..workers)
                 .map(|_| (new(), Batch { reserve, ..new() }))
                 .collect();
-            pairs.iter_mut().for_each(|(a, _)| a.start(fill.0));
-            pairs.iter_mut().for_each(|(_, b)| b.start(fill.1));
+            for (i, (a, _)) in pairs.iter_mut().enumerate() {
+                a.start(fill(i).0);
+            }
+            for (i, (_, b)) in pairs.iter_mut().enumerate() {
+                b.start(fill(i).1);
+            }
             pool.scope(|s| {
                 for (a, b) in pairs {
-                    s.spawn(move |_| Batch::run_pair(a, b, stop));
+                    s.spawn(move |_| {
+                        Batch::run_pair(a, b, stop);
+                        if !stop.load(Ordering::Relaxed) {
+                            idle();
+                        }
+                    });
                 }
             });
         }};
@@ -102,6 +114,27 @@ pub fn run_until<R: Real, M: Oscillator>(
         run!(WITHOUT_TANGENTS)
     }
     !stop.load(Ordering::Relaxed)
+}
+
+/// A rayon pool of `threads` threads (0: one a core), for a run's workers.
+pub fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a rayon pool of the requested size")
+}
+
+/// How many chains worker `i`'s first and second batch start with, of `n`
+/// chains on `workers` workers of `lanes` lanes. The first batches take an
+/// even share each, so that a few chains (a sweep of one line has two) are
+/// spread over the workers. A second batch takes chains only while more
+/// than a refill of every first batch is left (its `reserve`), so the
+/// second batches share what is left beyond that: one taking all of it
+/// would leave the others idle for good (a batch without active lanes
+/// never steps, so never takes a chain).
+fn fills(n: usize, workers: usize, lanes: usize, i: usize) -> (usize, usize) {
+    let share = |k: usize| (k / workers + usize::from(i < k % workers)).min(lanes);
+    (share(n), share(n.saturating_sub(2 * workers * lanes)))
 }
 
 /// Run and collect the records in (chain, index) order.
@@ -180,4 +213,52 @@ fn bench_n<R: Real, M: Oscillator, const N: usize>(
         }};
     }
     with_pair!(a.cross, settings.method, timed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fills;
+
+    /// What each batch starts with when the batches take their chains in
+    /// `run_until`'s order, a second batch only beyond the reserve.
+    fn starts(n: usize, workers: usize, lanes: usize) -> (Vec<usize>, Vec<usize>) {
+        let mut left = n;
+        let mut take = |fill: usize, reserve: usize| {
+            let k = fill.min(left.saturating_sub(reserve));
+            left -= k;
+            k
+        };
+        let first = (0..workers)
+            .map(|i| take(fills(n, workers, lanes, i).0, 0))
+            .collect();
+        let second = (0..workers)
+            .map(|i| take(fills(n, workers, lanes, i).1, workers * lanes))
+            .collect();
+        (first, second)
+    }
+
+    #[test]
+    fn second_batches_share_what_is_left_beyond_the_reserve() {
+        // 20 chains on 2 workers of 4 lanes: 8 in the first batches, 8 kept
+        // to refill them, the other 4 shared by the second batches.
+        assert_eq!(starts(20, 2, 4), (vec![4, 4], vec![2, 2]));
+        assert_eq!(starts(16, 2, 4), (vec![4, 4], vec![0, 0]));
+        assert_eq!(starts(40, 2, 4), (vec![4, 4], vec![4, 4]));
+        assert_eq!(starts(3, 2, 4), (vec![2, 1], vec![0, 0]));
+        assert_eq!(starts(10, 1, 4), (vec![4], vec![2]));
+        assert_eq!(starts(28, 3, 4), (vec![4, 4, 4], vec![2, 1, 1]));
+        for n in 0..100 {
+            for w in 1..5 {
+                let (a, b) = starts(n, w, 4);
+                let spread = |v: &[usize]| v.iter().max().unwrap() - v.iter().min().unwrap();
+                assert!(
+                    spread(&a) <= 1 && spread(&b) <= 1,
+                    "{n} on {w}: {a:?} {b:?}"
+                );
+                assert_eq!(a.iter().sum::<usize>(), n.min(4 * w));
+                let beyond = n.saturating_sub(8 * w).min(4 * w);
+                assert_eq!(b.iter().sum::<usize>(), beyond, "{n} on {w}: {b:?}");
+            }
+        }
+    }
 }

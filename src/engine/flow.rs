@@ -124,10 +124,7 @@ pub fn integrate<R: Real, F: Flow<N>, const N: usize>(
 ) -> Vec<FlowEnd<N>> {
     let next = AtomicUsize::new(0);
     let done = Mutex::new(Vec::with_capacity(cases.len()));
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("a rayon pool of the requested size");
+    let pool = super::batch::pool(threads);
     let per_claim = match method {
         FlowMethod::Dp54 { .. } => 1,
         _ => GROUPS * R::LANES,
