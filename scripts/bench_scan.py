@@ -4,12 +4,15 @@
 Runs the same scan (the built-in `default` scenario unless narrowed) with
 `--threads 1` and `--threads 2`, alternating, `--repeat` times each, into
 fresh temporary directories, and prints the median wall times, cases per
-second and the ratio. The tables of the two runs are compared too: a lane's
-result must not depend on the thread count, so they must be identical.
-With `--baseline BIN` every run is also made with that binary, in turn with
-this one, and the baseline/this ratios of the medians (and fastest runs)
-are printed; `--grid` times the work–precision grid (`gearscan grid`, 2048
-cases of the paper preset at rtol 1e-4, Lyapunov off) instead of the scan.
+second, the ratio, and the share of the two cores the 2-thread runs kept
+busy (CPU time / (2 × wall), which other load on the host disturbs far
+less than the times). The tables of the two runs are compared too: a
+lane's result must not depend on the thread count, so they must be
+identical. With `--baseline BIN` every run is also made with that binary,
+in turn with this one, and the baseline/this ratios of the medians (and
+fastest runs) are printed; `--grid` times the work–precision grid
+(`gearscan grid`, 2048 cases of the paper preset at rtol 1e-4, Lyapunov
+off) instead of the scan.
 
     python3 scripts/bench_scan.py                 # the default scan, 3 repeats
     python3 scripts/bench_scan.py --smoke         # a small scan, seconds
@@ -19,6 +22,7 @@ cases of the paper preset at rtol 1e-4, Lyapunov off) instead of the scan.
 from __future__ import annotations
 
 import argparse
+import resource
 import statistics
 import subprocess
 import sys
@@ -37,11 +41,15 @@ GRID = ["grid", "--preset", "paper", "--form", "relative", "--ste", "sine", "--o
         "--rtol", "1e-4", "--atol", "1e-4", "--extend", "0"]
 
 
-def run(binary: Path, args: list[str], threads: int, out: Path) -> float:
+def run(binary: Path, args: list[str], threads: int, out: Path) -> tuple[float, float]:
+    """Wall time and CPU time (user + system) of one run."""
     cmd = [str(binary), *args, "--threads", str(threads), "--quiet", "--out", str(out)]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-    return time.perf_counter() - t
+    wall = time.perf_counter() - t
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def table(out: Path, name: str) -> pd.DataFrame:
@@ -66,12 +74,15 @@ def main() -> int:
         a.repeat = 1
     bins = {"this": a.binary} | ({"baseline": a.baseline} if a.baseline else {})
     times = {(b, t): [] for b in bins for t in (1, 2)}
+    busy = {(b, t): [] for b in bins for t in (1, 2)}
     tables = ("cases", "strobe") if a.grid else ("cases", "strobe", "jumps", "windows")
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(a.repeat):
             for threads in (1, 2):
                 for b, binary in bins.items():
-                    times[b, threads].append(run(binary, args, threads, Path(tmp) / f"{b}-t{threads}-{r}"))
+                    wall, cpu = run(binary, args, threads, Path(tmp) / f"{b}-t{threads}-{r}")
+                    times[b, threads].append(wall)
+                    busy[b, threads].append(cpu / (threads * wall))
         first = Path(tmp) / "this-t1-0"
         cases = len(pd.read_parquet(first / "cases"))
         same = all(table(first, t).equals(table(Path(tmp) / "this-t2-0", t)) for t in tables)
@@ -82,7 +93,16 @@ def main() -> int:
             runs = ", ".join(f"{x:.2f}" for x in times[b, t])
             print(f"  {b:8} {t} thread{'s' if t > 1 else ' '}: {med[b, t]:7.2f} s  {cases / med[b, t]:8.0f} cases/s"
                   f"  (runs: {runs})")
-        print(f"  {b:8} 2 threads / 1 thread: {med[b, 1] / med[b, 2]:.2f}x")
+        # Other load on the host only slows a run: the fastest runs and the
+        # runs made one after the other say more than the medians when it varies.
+        pairs = statistics.median(x / y for x, y in zip(times[b, 1], times[b, 2]))
+        print(f"  {b:8} 2 threads / 1 thread: {med[b, 1] / med[b, 2]:.2f}x"
+              f" (fastest runs: {min(times[b, 1]) / min(times[b, 2]):.2f}x,"
+              f" median of the {a.repeat} side-by-side pairs: {pairs:.2f}x)")
+        # CPU time / (threads × wall): the share of the cores the run kept
+        # busy, which other load on the host changes far less than the times.
+        print(f"  {b:8} cores busy, 2 threads: {statistics.median(busy[b, 2]):.3f}"
+              f" (runs: {', '.join(f'{x:.3f}' for x in busy[b, 2])})")
     if a.baseline:
         for t in (1, 2):
             fast = min(times["baseline", t]) / min(times["this", t])

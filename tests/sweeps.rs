@@ -313,6 +313,65 @@ fn lanes_holding_chains_give_the_rows_of_each_chain_alone() {
     }
 }
 
+/// A scan analyses the lines of a wave in groups as they finish (on a
+/// worker that has no chain left); merged, the groups' results are those
+/// of all lines analysed at once: refined jumps, windows and their
+/// confirmation, starts and attractor labels.
+#[test]
+fn lines_analysed_apart_and_merged_equal_analysed_together() {
+    let lines: Vec<_> = [0.3, 0.5, 0.6]
+        .iter()
+        .enumerate()
+        .map(|(i, &g)| {
+            let p = DuffingParams {
+                gamma: g,
+                ..DUFFING
+            };
+            duffing_line(i as u64, p, 0.9, 1.6, 15)
+        })
+        .collect();
+    let s = Settings::default();
+    let analysis = Analysis {
+        refine: Some(1e-3),
+        starts: 2,
+    };
+    let run = |lines: &[Line<DuffingParams>], threads| {
+        sweep::run(&Duffing, &s, lines, Direction::Both, analysis, threads)
+    };
+    let together = run(&lines, 2);
+    // Apart, in another order than the lines'.
+    let merged = SweepResult::merge(
+        [2, 0, 1]
+            .iter()
+            .map(|&i| run(std::slice::from_ref(&lines[i]), 1))
+            .collect(),
+    );
+    assert!(together.jumps.len() >= 2 && together.windows.len() >= 2);
+    assert!(together.refine_cases > 0 && !together.starts.is_empty());
+    assert_eq!(merged.jumps, together.jumps);
+    assert_eq!(merged.windows, together.windows);
+    assert_eq!(merged.refine_cases, together.refine_cases);
+    assert_eq!(merged.attractors, together.attractors);
+    let records = |r: &SweepResult<DuffingParams>| {
+        r.records
+            .iter()
+            .map(|x| (x.chain, bits(x)))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(records(&merged), records(&together));
+    let starts = |r: &SweepResult<DuffingParams>| {
+        r.starts
+            .iter()
+            .map(|x| {
+                let f = &x.found;
+                let at = (x.group, x.point, x.start, f.label);
+                (at, f.x0.to_bits(), f.v0.to_bits(), bits(&f.record))
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(starts(&merged), starts(&together));
+}
+
 /// One row of a reference sweep CSV.
 struct RefRow {
     direction: String,

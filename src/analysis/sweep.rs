@@ -13,12 +13,12 @@ use crate::engine::oscillator::Oscillator;
 use crate::engine::record::{CaseRecord, Class, Regime, Status};
 use crate::lanes::Wide;
 use std::collections::BTreeMap;
-use std::sync::Mutex;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Condvar, Mutex};
 
 use crate::analysis::starts::{self, Point, StartRow};
 
-use crate::engine::batch::{Chain, Settings, collect, run_until};
+use crate::engine::batch::{self, Chain, Settings, run_then};
 use crate::plan::lines::{ChainId, Line, chains, direction_of};
 use crate::plan::range::Direction;
 
@@ -117,6 +117,56 @@ pub struct SweepResult<P> {
     pub starts: Vec<StartRow<P>>,
 }
 
+impl<P> SweepResult<P> {
+    /// One result of the results of disjoint sets of whole lines, as
+    /// [`analyse`] would give for all of them at once: everything it finds
+    /// at a line depends on that line's records only, and the rows go in
+    /// its order (records by chain and index, jumps by chain, windows and
+    /// starts by line and ω).
+    pub fn merge(parts: Vec<SweepResult<P>>) -> SweepResult<P> {
+        let mut records = Vec::new();
+        let mut attractors = Vec::new();
+        let mut out = SweepResult {
+            records: Vec::new(),
+            jumps: Vec::new(),
+            windows: Vec::new(),
+            refine_cases: 0,
+            attractors: Vec::new(),
+            starts: Vec::new(),
+        };
+        for p in parts {
+            let with = !p.attractors.is_empty();
+            attractors.extend(p.attractors.into_iter().map(Some));
+            if !with {
+                attractors.extend(p.records.iter().map(|_| None));
+            }
+            records.extend(p.records);
+            out.jumps.extend(p.jumps);
+            out.windows.extend(p.windows);
+            out.refine_cases += p.refine_cases;
+            out.starts.extend(p.starts);
+        }
+        let mut both: Vec<_> = records.into_iter().zip(attractors).collect();
+        both.sort_by_key(|(r, _)| (r.chain, r.index));
+        for (r, a) in both {
+            out.records.push(r);
+            out.attractors.extend(a);
+        }
+        // Stable sorts keep each line's own order within it.
+        out.jumps.sort_by_key(|j| (j.line, j.direction != "up"));
+        out.windows.sort_by(window_order);
+        out.starts.sort_by_key(|s| (s.group, s.point));
+        out
+    }
+}
+
+/// The order of the `windows` table: by line, source and ω.
+fn window_order(a: &WindowRow, b: &WindowRow) -> std::cmp::Ordering {
+    (a.line, a.source)
+        .cmp(&(b.line, b.source))
+        .then(a.omega_lo.total_cmp(&b.omega_lo))
+}
+
 /// What to find beyond the sweeps themselves.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Analysis {
@@ -136,18 +186,142 @@ pub fn run<M: Oscillator>(
     analysis: Analysis,
     threads: usize,
 ) -> SweepResult<M::Params> {
-    let records = collect::<Wide, M>(model, settings, &chains(lines, direction), threads);
-    analyse(
+    let never = AtomicBool::new(false);
+    run_until(
         model,
         settings,
-        lines,
-        records,
+        (lines, direction),
         analysis,
         threads,
-        &AtomicBool::new(false),
+        &never,
         &|| {},
     )
     .expect("never stopped")
+}
+
+/// The lines of a sweep map being run: their cases still to come and
+/// records so far, those whose records are all in, and what their analyses
+/// found.
+struct Lines<P> {
+    open: BTreeMap<u64, (usize, Vec<CaseRecord<P>>)>,
+    ready: Vec<(u64, Vec<CaseRecord<P>>)>,
+    results: Vec<SweepResult<P>>,
+    stopped: bool,
+}
+
+/// [`run`] that calls `on_case` as each case (of the sweeps and of the
+/// starts) finishes; `None` if `stop` was set. The chains are serial, so
+/// some workers run out of chains while the others finish their last ones:
+/// such a worker analyses the lines already in, one at a time and on its
+/// own core, until the last case is in. The lines left then are analysed
+/// together on all threads. Each line's results depend on its own records
+/// only ([`SweepResult::merge`]), so not on who analysed it when.
+pub fn run_until<M: Oscillator>(
+    model: &M,
+    settings: &Settings,
+    (lines, direction): (&[Line<M::Params>], Direction),
+    analysis: Analysis,
+    threads: usize,
+    stop: &AtomicBool,
+    on_case: &(dyn Fn() + Sync),
+) -> Option<SweepResult<M::Params>> {
+    let chains = chains(lines, direction);
+    let mut open = BTreeMap::new();
+    for c in &chains {
+        let line = open.entry(ChainId(c.id).line()).or_insert((0, Vec::new()));
+        line.0 += c.points.len();
+    }
+    open.retain(|_, (n, _)| *n > 0);
+    let wave = Mutex::new(Lines {
+        open,
+        ready: Vec::new(),
+        results: Vec::new(),
+        stopped: false,
+    });
+    let changed = Condvar::new();
+    let lock = || wave.lock().expect("no panic holds the lock");
+    let of = |ids: &[u64]| -> Vec<Line<M::Params>> {
+        let ids: std::collections::BTreeSet<u64> = ids.iter().copied().collect();
+        lines
+            .iter()
+            .filter(|l| ids.contains(&l.id))
+            .cloned()
+            .collect()
+    };
+    // Analyse lines `ids` (records: theirs) on `threads` threads.
+    let analyse_lines = |ids: &[u64], mut records: Vec<CaseRecord<M::Params>>, threads| {
+        records.sort_by_key(|r| (r.chain, r.index));
+        let r = analyse(
+            model,
+            settings,
+            &of(ids),
+            records,
+            analysis,
+            threads,
+            stop,
+            on_case,
+        );
+        let mut w = lock();
+        match r {
+            Some(r) => w.results.push(r),
+            None => w.stopped = true,
+        }
+    };
+    let sink = |r: CaseRecord<M::Params>| {
+        {
+            let mut w = lock();
+            let line = ChainId(r.chain).line();
+            let (left, records) = w.open.get_mut(&line).expect("a line of this map");
+            records.push(r);
+            *left -= 1;
+            if *left == 0 {
+                let (_, records) = w.open.remove(&line).expect("just seen");
+                w.ready.push((line, records));
+                changed.notify_all();
+            }
+        }
+        on_case();
+    };
+    let idle = || {
+        loop {
+            let mut w = lock();
+            // Nothing in yet, but more to come.
+            while w.ready.is_empty() && !w.open.is_empty() {
+                if stop.load(Ordering::Relaxed) {
+                    return;
+                }
+                let timeout = std::time::Duration::from_millis(20);
+                w = changed
+                    .wait_timeout(w, timeout)
+                    .expect("no panic holds the lock")
+                    .0;
+            }
+            if w.ready.is_empty() {
+                return;
+            }
+            if w.open.is_empty() {
+                // The last case is in: the rest together, on all threads.
+                let rest = std::mem::take(&mut w.ready);
+                drop(w);
+                let ids: Vec<u64> = rest.iter().map(|l| l.0).collect();
+                let records = rest.into_iter().flat_map(|l| l.1).collect();
+                return analyse_lines(&ids, records, threads);
+            }
+            let (id, records) = w.ready.remove(0);
+            drop(w);
+            analyse_lines(&[id], records, 1);
+        }
+    };
+    let finished = run_then::<Wide, M>(model, settings, &chains, threads, &sink, stop, &idle);
+    let w = wave.into_inner().expect("no panic holds the lock");
+    if !finished || w.stopped {
+        return None;
+    }
+    assert!(
+        w.open.is_empty() && w.ready.is_empty(),
+        "every line analysed"
+    );
+    Some(SweepResult::merge(w.results))
 }
 
 /// Jumps, starts and windows of finished sweeps (`records` in (chain, index)
@@ -278,11 +452,7 @@ pub fn analyse<M: Oscillator>(
     for (w, c) in windows.iter_mut().zip(&checks) {
         w.confirmed = distinct.by_ref().take(c.len()).fold(false, |a, d| a | d);
     }
-    windows.sort_by(|a, b| {
-        (a.line, a.source)
-            .cmp(&(b.line, b.source))
-            .then(a.omega_lo.total_cmp(&b.omega_lo))
-    });
+    windows.sort_by(window_order);
     Some(SweepResult {
         records,
         jumps,
@@ -457,7 +627,7 @@ fn bisect<M: Oscillator>(
             })
             .collect();
         let done = Mutex::new(Vec::new());
-        let finished = run_until::<Wide, M>(
+        let finished = batch::run_until::<Wide, M>(
             model,
             settings,
             &trials,

@@ -6,8 +6,10 @@
 //! as one queue (on threads of their own), and the calling thread writes
 //! each chunk as soon as its last case is in. Sweep maps and grids with
 //! starts, whose chunks are analysed after they run, go in waves large
-//! enough to keep every lane of every thread busy. Either way each finished
-//! chunk is written as its own Parquet files
+//! enough to keep every lane of every thread busy (a sweep's lines are
+//! analysed as they finish, by workers that have run out of chains:
+//! [`sweep::run_until`]), and a wave's chunks are written side by side.
+//! Either way each finished chunk is written as its own Parquet files
 //! (`DIR/<table>/chunk-NNNNNN.parquet`, under temporary names, then renamed)
 //! and only then listed in the shard's manifest ([`crate::io::manifest`]).
 //! Memory is bounded by a wave, not by the scan. A run skips the chunks
@@ -207,35 +209,16 @@ pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &RunOptions) -> Result<RunR
                 wave.push(todo[next]);
                 next += 1;
             }
-            let got = Mutex::new(Vec::new());
-            let done = run_until::<crate::lanes::Wide, _>(
-                &model,
-                &s.settings,
-                &chains,
-                o.threads,
-                &|r| {
-                    got.lock().expect("no panic holds the lock").push(r);
-                    (o.progress)(Event::Case);
-                },
-                o.stop,
-            );
-            if !done {
-                out.interrupted = true;
-                break;
-            }
-            let mut records = got.into_inner().expect("no panic holds the lock");
-            records.sort_by_key(|r| (r.chain, r.index));
             let written = match &s.sweep {
-                Some(_) => {
+                Some(sw) => {
                     let wave_lines: Vec<Line<M::Params>> = wave
                         .iter()
                         .flat_map(|&c| lines[chunks[c].clone()].iter().cloned())
                         .collect();
-                    let Some(r) = sweep::analyse(
+                    let Some(r) = sweep::run_until(
                         &model,
                         &s.settings,
-                        &wave_lines,
-                        records,
+                        (&wave_lines, sw.direction),
                         jobs::analysis(s),
                         o.threads,
                         o.stop,
@@ -249,6 +232,24 @@ pub fn run<M: Model>(s: &Scenario<M>, dir: &Path, o: &RunOptions) -> Result<RunR
                 }
                 // A grid here has starts (without, it streams).
                 None => {
+                    let got = Mutex::new(Vec::new());
+                    let done = run_until::<crate::lanes::Wide, _>(
+                        &model,
+                        &s.settings,
+                        &chains,
+                        o.threads,
+                        &|r| {
+                            got.lock().expect("no panic holds the lock").push(r);
+                            (o.progress)(Event::Case);
+                        },
+                        o.stop,
+                    );
+                    if !done {
+                        out.interrupted = true;
+                        break;
+                    }
+                    let mut records = got.into_inner().expect("no panic holds the lock");
+                    records.sort_by_key(|r| (r.chain, r.index));
                     let points: Vec<crate::analysis::starts::Point<M::Params>> = records
                         .iter()
                         .map(|r| crate::analysis::starts::Point {
@@ -471,9 +472,22 @@ fn write_sweep_wave<M: Model>(
         .map(|(p, &c)| (&p.records[..], &mut p.jumps[..], (c as u32) << 16))
         .collect();
     let orbits = jobs::continuation::of_sweep(s, &mut parts, o.threads)?;
-    for (k, (&c, piece)) in wave.iter().zip(pieces).enumerate() {
-        let orbit = orbits.as_ref().map(|v| &v[k]);
-        let files = jobs::write_sweep_part(&sd.dir, &part(c), s, &piece, orbit)?;
+    // The chunks' files are written side by side (encoding and syncing them
+    // took a third of a second of the default scan, on one core), then
+    // listed in the manifest in order, up to the first that failed.
+    let written = crate::engine::batch::pool(o.threads).install(|| {
+        use rayon::prelude::*;
+        (wave, &pieces[..])
+            .into_par_iter()
+            .enumerate()
+            .map(|(k, (&c, piece))| {
+                let orbit = orbits.as_ref().map(|v| &v[k]);
+                jobs::write_sweep_part(&sd.dir, &part(c), s, piece, orbit)
+            })
+            .collect::<Vec<Result<_>>>()
+    });
+    for ((&c, piece), files) in wave.iter().zip(pieces).zip(written) {
+        let files = files?;
         sd.finish(c, &files)?;
         piece.records.iter().for_each(|x| out.summary.add(x));
         out.summary.starts += piece.starts.len();
@@ -500,18 +514,29 @@ fn write_grid_wave<M: Model>(
     out: &mut RunReport,
     o: &RunOptions,
 ) -> Result<usize> {
-    for &c in wave {
-        let cr = &chunks[c];
-        let keep: Vec<usize> = (0..records.len())
-            .filter(|&i| cr.contains(&(records[i].chain as usize)))
-            .collect();
-        let mine: Vec<CaseRecord<M::Params>> = keep.iter().map(|&i| records[i].clone()).collect();
-        let mine_found: Vec<crate::analysis::starts::PointStarts<M::Params>> = if found.is_empty() {
-            Vec::new()
-        } else {
-            keep.iter().map(|&i| found[i].clone()).collect()
-        };
-        write_grid_chunk(s, sd, c, &mine, &mine_found, out, o)?;
+    // Each record (and what its starts found, if they ran) to its chunk,
+    // moved, not copied: memory is bounded by one wave.
+    let mut parts: Vec<GridWave<M::Params>> = wave.iter().map(|_| Default::default()).collect();
+    let mut found = found.into_iter();
+    for r in records {
+        let c = chunks.partition_point(|x| x.end <= r.chain as usize);
+        let k = wave
+            .iter()
+            .position(|&w| w == c)
+            .expect("a chunk of this wave");
+        parts[k].1.extend(found.next());
+        parts[k].0.push(r);
+    }
+    // Side by side, then listed in order, as a sweep's wave.
+    let written = crate::engine::batch::pool(o.threads).install(|| {
+        use rayon::prelude::*;
+        (wave, &parts[..])
+            .into_par_iter()
+            .map(|(&c, (mine, found))| jobs::write_grid_part(&sd.dir, &part(c), s, mine, found))
+            .collect::<Vec<Result<_>>>()
+    });
+    for ((&c, (mine, found)), files) in wave.iter().zip(&parts).zip(written) {
+        finish_grid_chunk(sd, c, mine, found, files?, out, o)?;
     }
     Ok(wave.len())
 }
@@ -528,6 +553,20 @@ fn write_grid_chunk<M: Model>(
     o: &RunOptions,
 ) -> Result<()> {
     let files = jobs::write_grid_part(&sd.dir, &part(c), s, records, found)?;
+    finish_grid_chunk(sd, c, records, found, files, out, o)
+}
+
+/// List grid chunk `c`, whose `files` are written, in the manifest and
+/// count it in the report.
+fn finish_grid_chunk<P>(
+    sd: &mut ScanDir,
+    c: usize,
+    records: &[CaseRecord<P>],
+    found: &[crate::analysis::starts::PointStarts<P>],
+    files: Vec<std::path::PathBuf>,
+    out: &mut RunReport,
+    o: &RunOptions,
+) -> Result<()> {
     sd.finish(c, &files)?;
     records.iter().for_each(|x| out.summary.add(x));
     out.summary.starts += found.iter().map(|f| f.starts.len()).sum::<usize>();
