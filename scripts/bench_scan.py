@@ -75,6 +75,7 @@ def main() -> int:
     bins = {"this": a.binary} | ({"baseline": a.baseline} if a.baseline else {})
     times = {(b, t): [] for b in bins for t in (1, 2)}
     busy = {(b, t): [] for b in bins for t in (1, 2)}
+    cpus = {(b, t): [] for b in bins for t in (1, 2)}
     tables = ("cases", "strobe") if a.grid else ("cases", "strobe", "jumps", "windows")
     with tempfile.TemporaryDirectory() as tmp:
         for r in range(a.repeat):
@@ -83,6 +84,7 @@ def main() -> int:
                     wall, cpu = run(binary, args, threads, Path(tmp) / f"{b}-t{threads}-{r}")
                     times[b, threads].append(wall)
                     busy[b, threads].append(cpu / (threads * wall))
+                    cpus[b, threads].append(cpu)
         first = Path(tmp) / "this-t1-0"
         cases = len(pd.read_parquet(first / "cases"))
         same = all(table(first, t).equals(table(Path(tmp) / "this-t2-0", t)) for t in tables)
@@ -103,6 +105,10 @@ def main() -> int:
         # busy, which other load on the host changes far less than the times.
         print(f"  {b:8} cores busy, 2 threads: {statistics.median(busy[b, 2]):.3f}"
               f" (runs: {', '.join(f'{x:.3f}' for x in busy[b, 2])})")
+        # The ratio is 2 × busy / this: above 1 when the 2-thread runs did
+        # more work, or the host gave each of their CPU seconds less speed.
+        cpu = statistics.median(cpus[b, 2]) / statistics.median(cpus[b, 1])
+        print(f"  {b:8} CPU time, 2 threads / 1 thread: {cpu:.3f}")
     if a.baseline:
         for t in (1, 2):
             fast = min(times["baseline", t]) / min(times["this", t])
