@@ -124,8 +124,7 @@ impl<P> SweepResult<P> {
     /// its order (records by chain and index, jumps by chain, windows and
     /// starts by line and ω).
     pub fn merge(parts: Vec<SweepResult<P>>) -> SweepResult<P> {
-        let mut records = Vec::new();
-        let mut attractors = Vec::new();
+        let mut rows = Vec::new();
         let mut out = SweepResult {
             records: Vec::new(),
             jumps: Vec::new(),
@@ -135,20 +134,21 @@ impl<P> SweepResult<P> {
             starts: Vec::new(),
         };
         for p in parts {
-            let with = !p.attractors.is_empty();
-            attractors.extend(p.attractors.into_iter().map(Some));
-            if !with {
-                attractors.extend(p.records.iter().map(|_| None));
-            }
-            records.extend(p.records);
+            // A part's attractors are one a record, or none without starts.
+            let n = p.records.len();
+            let a = p
+                .attractors
+                .into_iter()
+                .map(Some)
+                .chain(std::iter::repeat(None));
+            rows.extend(p.records.into_iter().zip(a.take(n)));
             out.jumps.extend(p.jumps);
             out.windows.extend(p.windows);
             out.refine_cases += p.refine_cases;
             out.starts.extend(p.starts);
         }
-        let mut both: Vec<_> = records.into_iter().zip(attractors).collect();
-        both.sort_by_key(|(r, _)| (r.chain, r.index));
-        for (r, a) in both {
+        rows.sort_by_key(|(r, _)| (r.chain, r.index));
+        for (r, a) in rows {
             out.records.push(r);
             out.attractors.extend(a);
         }
@@ -232,14 +232,14 @@ pub fn run_until<M: Oscillator>(
         line.0 += c.points.len();
     }
     open.retain(|_, (n, _)| *n > 0);
-    let wave = Mutex::new(Lines {
+    let state = Mutex::new(Lines {
         open,
         ready: Vec::new(),
         results: Vec::new(),
         stopped: false,
     });
     let changed = Condvar::new();
-    let lock = || wave.lock().expect("no panic holds the lock");
+    let lock = || state.lock().expect("no panic holds the lock");
     let of = |ids: &[u64]| -> Vec<Line<M::Params>> {
         let ids: std::collections::BTreeSet<u64> = ids.iter().copied().collect();
         lines
@@ -313,7 +313,7 @@ pub fn run_until<M: Oscillator>(
         }
     };
     let finished = run_then::<Wide, M>(model, settings, &chains, threads, &sink, stop, &idle);
-    let w = wave.into_inner().expect("no panic holds the lock");
+    let w = state.into_inner().expect("no panic holds the lock");
     if !finished || w.stopped {
         return None;
     }

@@ -472,19 +472,9 @@ fn write_sweep_wave<M: Model>(
         .map(|(p, &c)| (&p.records[..], &mut p.jumps[..], (c as u32) << 16))
         .collect();
     let orbits = jobs::continuation::of_sweep(s, &mut parts, o.threads)?;
-    // The chunks' files are written side by side (encoding and syncing them
-    // took a third of a second of the default scan, on one core), then
-    // listed in the manifest in order, up to the first that failed.
-    let written = crate::engine::batch::pool(o.threads).install(|| {
-        use rayon::prelude::*;
-        (wave, &pieces[..])
-            .into_par_iter()
-            .enumerate()
-            .map(|(k, (&c, piece))| {
-                let orbit = orbits.as_ref().map(|v| &v[k]);
-                jobs::write_sweep_part(&sd.dir, &part(c), s, piece, orbit)
-            })
-            .collect::<Vec<Result<_>>>()
+    let written = side_by_side(o.threads, wave, &pieces, |k, c, piece| {
+        let orbit = orbits.as_ref().map(|v| &v[k]);
+        jobs::write_sweep_part(&sd.dir, &part(c), s, piece, orbit)
     });
     for ((&c, piece), files) in wave.iter().zip(pieces).zip(written) {
         let files = files?;
@@ -497,6 +487,27 @@ fn write_sweep_wave<M: Model>(
         (o.progress)(Event::Chunk { id: c });
     }
     Ok(wave.len())
+}
+
+/// The files of a wave's chunks (`wave[k]`, its part `parts[k]`), written
+/// by `write(k, chunk, part)` side by side on `threads` threads (encoding
+/// and syncing them took a third of a second of the default scan on one
+/// core). The caller lists them in the manifest in order, up to the first
+/// that failed.
+fn side_by_side<T: Sync>(
+    threads: usize,
+    wave: &[usize],
+    parts: &[T],
+    write: impl Fn(usize, usize, &T) -> Result<Vec<std::path::PathBuf>> + Sync,
+) -> Vec<Result<Vec<std::path::PathBuf>>> {
+    use rayon::prelude::*;
+    crate::engine::batch::pool(threads).install(|| {
+        (wave, parts)
+            .into_par_iter()
+            .enumerate()
+            .map(|(k, (&c, part))| write(k, c, part))
+            .collect()
+    })
 }
 
 /// A grid wave's records and, with starts, what each record's starts found.
@@ -527,13 +538,8 @@ fn write_grid_wave<M: Model>(
         parts[k].1.extend(found.next());
         parts[k].0.push(r);
     }
-    // Side by side, then listed in order, as a sweep's wave.
-    let written = crate::engine::batch::pool(o.threads).install(|| {
-        use rayon::prelude::*;
-        (wave, &parts[..])
-            .into_par_iter()
-            .map(|(&c, (mine, found))| jobs::write_grid_part(&sd.dir, &part(c), s, mine, found))
-            .collect::<Vec<Result<_>>>()
+    let written = side_by_side(o.threads, wave, &parts, |_, c, (mine, found)| {
+        jobs::write_grid_part(&sd.dir, &part(c), s, mine, found)
     });
     for ((&c, (mine, found)), files) in wave.iter().zip(&parts).zip(written) {
         finish_grid_chunk(sd, c, mine, found, files?, out, o)?;
